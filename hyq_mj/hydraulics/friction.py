@@ -1,0 +1,52 @@
+"""Cylinder seal friction: viscous, Coulomb and stiction (Stribeck) terms."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from hyq_mj import _validate
+from hyq_mj._jit import jit
+
+
+@dataclasses.dataclass(frozen=True)
+class FrictionParams:
+    """Seal friction of one cylinder, along its axis, SI units.
+
+    The viscous part is the cylinder tendon's damping in MuJoCo (integrated implicitly). The dry part is MuJoCo's
+    tendon friction loss, a constraint that truly sticks: a cylinder loaded below the breakaway force does not move.
+    Its level follows a Stribeck curve of the piston speed, set by hyq_mj every step.
+
+    Attributes:
+      viscous: N·s/m (paper Table 1: 500).
+      coulomb: dry friction while sliding, N (estimate: 50, datasheet 40-60 N).
+      static: breakaway force, N (estimate: 75, 1.5 × Coulomb).
+      stribeck_velocity: speed in m/s over which the dry friction falls from ``static`` to ``coulomb``
+        (estimate: 0.01).
+    """
+
+    viscous: float = 500.0
+    coulomb: float = 50.0
+    static: float = 75.0
+    stribeck_velocity: float = 0.01
+
+    def __post_init__(self) -> None:
+        _validate.non_negative(self, "viscous", "N·s/m")
+        _validate.non_negative(self, "coulomb", "N")
+        _validate.non_negative(self, "static", "N")
+        _validate.positive(self, "stribeck_velocity", "m/s")
+        if self.static < self.coulomb:
+            raise ValueError(
+                f"FrictionParams.static ({self.static!r} N) must be at least FrictionParams.coulomb "
+                f"({self.coulomb!r} N): the breakaway force cannot be below the sliding friction"
+            )
+
+
+@jit
+def dry_friction_level(v: float, coulomb: float, static: float, stribeck_velocity: float) -> float:
+    """Magnitude of the dry friction force in N at piston speed ``v`` (m/s): the Stribeck curve.
+
+    ``F_C + (F_S - F_C) · exp(-(v / v_s)²)``.
+    """
+    r = v / stribeck_velocity
+    return coulomb + (static - coulomb) * math.exp(-r * r)

@@ -1,0 +1,184 @@
+"""The compiled hydraulic step: valve spools, chamber pressures and the shared supply over one MuJoCo step.
+
+Coupling with MuJoCo (see ``hyq_mj.simulator``): MuJoCo's semi-implicit Euler step moves the joints from q_n to
+q_{n+1} under the hydraulic force F_n. This kernel then integrates the hydraulics over the same interval, with the
+piston displacement taken from MuJoCo's own cylinder (tendon) lengths at both ends, so the oil sees exactly the motion
+the mechanics made, and returns F_{n+1} for the next step. In the staggered (leapfrog) reading of semi-implicit Euler
+the force at t_n drives the velocity from t_{n-1/2} to t_{n+1/2}, which is centred: the oil-column stiffness is
+integrated at second order and without the artificial energy gain of a velocity frozen at the start of the step.
+
+Inside the interval, each hydraulic sub-step:
+- advances the spool exactly (zero-order hold of the command; the spool is linear),
+- evaluates the metering-edge openings at the sub-step's mean spool position,
+- integrates the five pressures (two chambers per joint and the supply) with a linearly implicit (Rosenbrock)
+  Euler step: ``(I - dt·J) Δp = dt·f(p)``, where J is the exact Jacobian of the orifice, leakage and relief flows.
+  This is L-stable, so the stiff laminar region of the orifices and tiny blocked volumes cannot make it blow up,
+- keeps every pressure at or above the vapour pressure (cavitation is clamped; mass is not conserved while it is).
+
+The pressure update is a discrete mass balance: for each chamber ``V_mid/β·Δp = dt·Q_in - ΔV`` holds to round-off,
+with ``Q_in`` the linearised flow at the end of the sub-step, which is what the kernel accumulates as the inflow
+volume.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hyq_mj._jit import jit
+from hyq_mj.hydraulics import layout as L
+from hyq_mj.hydraulics.friction import dry_friction_level
+from hyq_mj.hydraulics.supply import relief_flow
+from hyq_mj.hydraulics.valve import openings, orifice_flow
+
+
+@jit
+def hydraulic_step(
+    state: np.ndarray,
+    params: np.ndarray,
+    command: np.ndarray,
+    length: np.ndarray,
+    extra_flow: np.ndarray,
+    extra_conductance: np.ndarray,
+    h: float,
+    n_sub: int,
+    force_out: np.ndarray,
+    friction_out: np.ndarray,
+) -> None:
+    """Advance the hydraulics of N simulations over one MuJoCo step of ``h`` seconds, in place.
+
+    Args:
+      state: (N, STATE_SIZE) hydraulic states (``layout``), updated.
+      params: (N, PARAM_SIZE) packed parameters; the spool transition must be for ``h / n_sub``.
+      command: (N, 2) valve commands in [-1, 1] (already saturated), held over the step.
+      length: (N, 2) cylinder (tendon) lengths at the end of the step, m.
+      extra_flow: (N, 4) extra flows into chambers (hip A, hip B, knee A, knee B), m³/s, from extensions.
+      extra_conductance: (N, 4) their derivatives with respect to the own chamber pressure, m³/(s·Pa) (<= 0 for
+        a stabilising flow such as a leak).
+      h: the MuJoCo step, s.
+      n_sub: hydraulic sub-steps per MuJoCo step.
+      force_out: (N, 2) written with the hydraulic force of each cylinder at the new state, N.
+      friction_out: (N, 2) written with the dry-friction level for the next step, N.
+    """
+    n = state.shape[0]
+    dt = h / n_sub
+    work = np.empty((2, 15))  # per joint: the block solve and the flows, reused by the second pass
+    acc = np.empty((2, 3))  # per joint: summed inflow A, inflow B, supply draw over the sub-steps
+    for i in range(n):
+        s = state[i]
+        p = params[i]
+        beta = p[L.BETA]
+        p_t = p[L.P_TANK]
+        p_vap = p[L.P_VAPOUR]
+        c_s = beta / p[L.V_SUPPLY]
+        acc[:, :] = 0.0
+        sum_rv = 0.0
+        for k in range(n_sub):
+            p_s = s[L.PS]
+            q_rv, g_rv = relief_flow(p_s, p[L.P_CRACK], p[L.K_RELIEF], p[L.W_RELIEF])
+            r_s = p[L.Q_PUMP] - q_rv
+            diag_s = g_rv
+            couple_s = 0.0
+            for j in range(2):
+                o = j * L.JOINT_STATE
+                q = j * L.JOINT_PARAMS
+                # piston motion over the MuJoCo step, from the tendon lengths at both ends
+                v = (length[i, j] - s[o + L.LENGTH]) / h
+                x_mid = s[o + L.LENGTH] - p[q + L.CLOSED_LENGTH] + v * (k + 0.5) * dt
+                # spool: exact update; openings at the sub-step's mean position
+                z0 = s[o + L.Z]
+                zd0 = s[o + L.ZD]
+                u = command[i, j]
+                z1 = p[q + L.PHI] * z0 + p[q + L.PHI + 1] * zd0 + p[q + L.GAMMA] * u
+                s[o + L.ZD] = p[q + L.PHI + 2] * z0 + p[q + L.PHI + 3] * zd0 + p[q + L.GAMMA + 1] * u
+                s[o + L.Z] = z1
+                a_pos, a_neg = openings(0.5 * (z0 + z1), p[q + L.OV_POS], p[q + L.OV_NEG])
+                a1 = p[q + L.AREA_A]
+                a2 = p[q + L.AREA_B]
+                c_a = beta / (p[q + L.V0] + a1 * x_mid)
+                c_b = beta / (p[q + L.V0] + a2 * (p[q + L.STROKE] - x_mid))
+                # metering edges: turbulent orifice plus laminar leakage
+                pa = s[o + L.PA]
+                pb = s[o + L.PB]
+                kv = p[q + L.KV]
+                dpt = p[q + L.DP_T]
+                leak = p[q + L.LEAK]
+                q_pa, g_pa = orifice_flow(kv, a_pos, p_s - pa, dpt)
+                q_at, g_at = orifice_flow(kv, a_neg, pa - p_t, dpt)
+                q_pb, g_pb = orifice_flow(kv, a_neg, p_s - pb, dpt)
+                q_bt, g_bt = orifice_flow(kv, a_pos, pb - p_t, dpt)
+                c_cp = p[q + L.CROSS_LEAK]
+                qe_a = extra_flow[i, 2 * j]
+                qe_b = extra_flow[i, 2 * j + 1]
+                ge_a = extra_conductance[i, 2 * j]
+                ge_b = extra_conductance[i, 2 * j + 1]
+                wk = work[j]
+                wk[4] = q_pa + leak * (p_s - pa)
+                wk[5] = q_at + leak * (pa - p_t)
+                wk[6] = q_pb + leak * (p_s - pb)
+                wk[7] = q_bt + leak * (pb - p_t)
+                wk[8] = g_pa + leak
+                wk[9] = g_at + leak
+                wk[10] = g_pb + leak
+                wk[11] = g_bt + leak
+                wk[12] = c_cp * (pa - pb)
+                wk[13] = qe_a
+                wk[14] = qe_b
+                # (I - dt J) block for (dA, dB), right-hand side, and the column that couples to dP_S
+                m11 = 1.0 + dt * c_a * (wk[8] + wk[9] + c_cp - ge_a)
+                m12 = -dt * c_a * c_cp
+                m21 = -dt * c_b * c_cp
+                m22 = 1.0 + dt * c_b * (wk[10] + wk[11] + c_cp - ge_b)
+                r_a = dt * c_a * (wk[4] - wk[5] - wk[12] + qe_a - a1 * v)
+                r_b = dt * c_b * (wk[6] - wk[7] + wk[12] + qe_b + a2 * v)
+                w_a = dt * c_a * wk[8]
+                w_b = dt * c_b * wk[10]
+                det = m11 * m22 - m12 * m21
+                wk[0] = (m22 * r_a - m12 * r_b) / det
+                wk[1] = (m11 * r_b - m21 * r_a) / det
+                wk[2] = (m22 * w_a - m12 * w_b) / det
+                wk[3] = (m11 * w_b - m21 * w_a) / det
+                r_s -= wk[4] + wk[6]
+                diag_s += wk[8] * (1.0 - wk[2]) + wk[10] * (1.0 - wk[3])
+                couple_s += wk[8] * wk[0] + wk[10] * wk[1]
+            d_s = dt * c_s * (r_s + couple_s) / (1.0 + dt * c_s * diag_s)
+            for j in range(2):
+                o = j * L.JOINT_STATE
+                q = j * L.JOINT_PARAMS
+                wk = work[j]
+                d_a = wk[0] + wk[2] * d_s
+                d_b = wk[1] + wk[3] * d_s
+                # linearised flows at the end of the sub-step: exactly the flows the pressure update integrates
+                q_pa = wk[4] + wk[8] * (d_s - d_a)
+                q_at = wk[5] + wk[9] * d_a
+                q_pb = wk[6] + wk[10] * (d_s - d_b)
+                q_bt = wk[7] + wk[11] * d_b
+                q_cp = wk[12] + p[q + L.CROSS_LEAK] * (d_a - d_b)
+                q_in_a = q_pa - q_at - q_cp + wk[13] + extra_conductance[i, 2 * j] * d_a
+                q_in_b = q_pb - q_bt + q_cp + wk[14] + extra_conductance[i, 2 * j + 1] * d_b
+                s[o + L.PA] = max(s[o + L.PA] + d_a, p_vap)
+                s[o + L.PB] = max(s[o + L.PB] + d_b, p_vap)
+                s[o + L.VOLUME_A] += q_in_a * dt
+                s[o + L.VOLUME_B] += q_in_b * dt
+                acc[j, 0] += q_in_a
+                acc[j, 1] += q_in_b
+                acc[j, 2] += q_pa + q_pb
+            sum_rv += q_rv + g_rv * d_s
+            s[L.PS] = max(s[L.PS] + d_s, p_vap)
+        # end of the step: mean flows, new force, friction level for the next step
+        inv = 1.0 / n_sub
+        s[L.RELIEF_FLOW] = sum_rv * inv
+        for j in range(2):
+            o = j * L.JOINT_STATE
+            q = j * L.JOINT_PARAMS
+            v = (length[i, j] - s[o + L.LENGTH]) / h
+            s[o + L.FLOW_A] = acc[j, 0] * inv
+            s[o + L.FLOW_B] = acc[j, 1] * inv
+            s[o + L.SUPPLY_FLOW] = acc[j, 2] * inv
+            s[o + L.LENGTH] = length[i, j]
+            s[o + L.VELOCITY] = v
+            force = (s[o + L.PA] - p_t) * p[q + L.AREA_A] - (s[o + L.PB] - p_t) * p[q + L.AREA_B]
+            s[o + L.FORCE] = force
+            force_out[i, j] = force
+            friction_out[i, j] = dry_friction_level(
+                abs(v), p[q + L.F_COULOMB], p[q + L.F_STATIC], p[q + L.V_STRIBECK]
+            )
