@@ -306,6 +306,15 @@ class Simulator:
         return self.data.ten_J[self._moment_at].copy()
 
     @property
+    def polarity(self) -> np.ndarray:
+        """(2,) sign of dq/du: +1 where a positive command raises the joint angle (hip), -1 where it lowers it (knee).
+
+        An extending cylinder extends both joints: the hip angle grows, the knee angle shrinks. A joint-space
+        controller multiplies its output by this to get valve commands. Constant over the joint ranges.
+        """
+        return np.sign(self.lever_arm)
+
+    @property
     def joint_torque(self) -> np.ndarray:
         """(2,) torques of the cylinders about their joints at the current state, N·m: lever arm × force."""
         return self.lever_arm * self.cylinder_force

@@ -1,0 +1,77 @@
+"""Reference scenarios for checking the integration scheme: the default 1 kHz run against a much finer one."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Callable
+
+import numpy as np
+
+from hyq_mj.control.deadband import InverseDeadband
+from hyq_mj.control.pid import DigitalPID, PIDGains
+from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
+
+HOME = np.radians([-30.0, 60.0])  # rad: the posture both scenarios start from and move around
+SINE_AMPLITUDE = math.radians(15.0)  # rad
+SINE_FREQUENCY = 0.5  # Hz
+TRACKING_GAINS = PIDGains(kp=(0.2, 0.2), ki=(0.2, 0.2), kd=(0.0, 0.0))  # 1/rad, 1/(rad·s), s/rad (× 10 V)
+DEADBAND_WIDTH = 0.05  # linear band of the overlap compensation
+
+
+@dataclasses.dataclass(frozen=True)
+class Trace:
+    """A recorded run, sampled after every 1 ms step. Shapes: (T,), (T, 2), (T, 2, 2), (T,)."""
+
+    time: np.ndarray
+    q: np.ndarray
+    pressures: np.ndarray
+    supply_pressure: np.ndarray
+
+
+def record(sim: Simulator, policy: Callable[[Simulator], np.ndarray], duration: float) -> Trace:
+    """Run ``policy(sim) -> u`` for ``duration`` seconds from the current state, recording every step."""
+    n = int(round(duration / CONTROL_TIMESTEP))
+    time, q, p, ps = np.empty(n), np.empty((n, 2)), np.empty((n, 2, 2)), np.empty(n)
+    for k in range(n):
+        sim.step(policy(sim))
+        time[k], q[k], p[k], ps[k] = sim.time, sim.q, sim.pressures, sim.supply_pressure
+    return Trace(time, q, p, ps)
+
+
+def sine_reference(t: float) -> np.ndarray:
+    """(2,) joint references, rad: ±15° sines at 0.5 Hz about ``HOME``, knee in antiphase."""
+    s = SINE_AMPLITUDE * math.sin(2.0 * math.pi * SINE_FREQUENCY * t)
+    return HOME + np.array([s, -s])
+
+
+def closed_loop_sine(sim: Simulator, duration: float = 3.0) -> Trace:
+    """Closed-loop tracking of ``sine_reference`` under a PID with overlap compensation on both joints."""
+    sim.reset(HOME)
+    pid = DigitalPID(TRACKING_GAINS, CONTROL_TIMESTEP)
+    compensate = InverseDeadband(sim.params.valve, width=DEADBAND_WIDTH)
+    polarity = sim.polarity
+    return record(sim, lambda s: compensate(polarity * pid(sine_reference(s.time) - s.q)), duration)
+
+
+def open_loop_command(t: float) -> np.ndarray:
+    """(2,) smooth valve commands that keep both pistons inside their stroke: sines just beyond the overlap."""
+    ramp = min(t / 0.2, 1.0)
+    return ramp * np.array([0.34 * math.sin(2.0 * math.pi * 2.0 * t), 0.34 * math.sin(2.0 * math.pi * 2.5 * t + 1.0)])
+
+
+def open_loop(sim: Simulator, duration: float = 2.0) -> Trace:
+    """Open-loop smooth valve commands from ``HOME``."""
+    sim.reset(HOME)
+    return record(sim, lambda s: open_loop_command(s.time), duration)
+
+
+def nrmse(value: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """RMS error over time divided by the reference's range, per signal (time is axis 0)."""
+    span = reference.max(axis=0) - reference.min(axis=0)
+    return np.sqrt(np.mean((value - reference) ** 2, axis=0)) / span
+
+
+def reference_simulator(scene: str = "fixed", **kwargs) -> Simulator:
+    """A simulator with a 10× finer MuJoCo step and a 20× finer hydraulic step than the default."""
+    return Simulator(scene, timestep=CONTROL_TIMESTEP / 10, hydraulic_substeps=2, **kwargs)
