@@ -87,6 +87,7 @@ class Simulator:
         self._force_effects = [e for e in self.effects if overrides(e, "force")]
         self._flow_effects = [e for e in self.effects if overrides(e, "flow")]
         self._sense_effects = [e for e in self.effects if overrides(e, "sense")]
+        self._step_effects = [e for e in self.effects if overrides(e, "after_step")]
         self.reset()
 
     # ----------------------------------------------------------------------------------------------------------
@@ -225,6 +226,8 @@ class Simulator:
             )
             if self._force_effects:
                 self._add_effect_forces()
+        for effect in self._step_effects:
+            effect.after_step(self)
 
     def _collect_effect_flows(self) -> None:
         self._extra_flow[:] = 0.0
@@ -343,10 +346,14 @@ class Simulator:
         """Mean relief-valve flow over the last step, m³/s."""
         return float(self._state[0, L.RELIEF_FLOW])
 
+    def truth(self) -> Readings:
+        """The true values of what the sensors measure, now."""
+        return Readings(time=self.time, q=self.q, dq=self.dq, pressures=self.pressures,
+                        supply_pressure=self.supply_pressure)
+
     def readings(self) -> Readings:
-        """What the sensors report now: the true values passed through every effect's ``sense``."""
-        r = Readings(time=self.time, q=self.q, dq=self.dq, pressures=self.pressures,
-                     supply_pressure=self.supply_pressure)
+        """What the sensors report now: ``truth()`` passed through every effect's ``sense``, in order."""
+        r = self.truth()
         for effect in self._sense_effects:
             r = effect.sense(self, r)
         return r

@@ -8,15 +8,15 @@ from typing import Callable
 
 import numpy as np
 
-from hyq_mj.control.deadband import InverseDeadband
-from hyq_mj.control.pid import DigitalPID, PIDGains
+from hyq_mj.control.pid import PIDGains
+from hyq_mj.control.position import PositionController
 from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
 
 HOME = np.radians([-30.0, 60.0])  # rad: the posture both scenarios start from and move around
 SINE_AMPLITUDE = math.radians(15.0)  # rad
 SINE_FREQUENCY = 0.5  # Hz
-TRACKING_GAINS = PIDGains(kp=(0.2, 0.2), ki=(0.2, 0.2), kd=(0.0, 0.0))  # 1/rad, 1/(rad·s), s/rad (× 10 V)
-DEADBAND_WIDTH = 0.05  # linear band of the overlap compensation
+TRACKING_GAINS = PIDGains(kp=(0.2, 0.2), ki=(2.0, 2.0), kd=(0.0, 0.0))  # 1/rad, 1/(rad·s), s/rad (× 10 V)
+DEADBAND_WIDTH = 0.005  # band of the overlap compensation
 
 
 @dataclasses.dataclass(frozen=True)
@@ -48,10 +48,8 @@ def sine_reference(t: float) -> np.ndarray:
 def closed_loop_sine(sim: Simulator, duration: float = 3.0) -> Trace:
     """Closed-loop tracking of ``sine_reference`` under a PID with overlap compensation on both joints."""
     sim.reset(HOME)
-    pid = DigitalPID(TRACKING_GAINS, CONTROL_TIMESTEP)
-    compensate = InverseDeadband(sim.params.valve, width=DEADBAND_WIDTH)
-    polarity = sim.polarity
-    return record(sim, lambda s: compensate(polarity * pid(sine_reference(s.time) - s.q)), duration)
+    controller = PositionController(sim, TRACKING_GAINS, deadband_width=DEADBAND_WIDTH)
+    return record(sim, lambda s: controller(sine_reference(s.time), s.q), duration)
 
 
 def open_loop_command(t: float) -> np.ndarray:

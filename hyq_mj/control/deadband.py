@@ -8,18 +8,20 @@ from hyq_mj.hydraulics.valve import ValveParams
 
 
 class InverseDeadband:
-    """Maps a desired opening ``c`` in [-1, 1] to the valve command that produces it in steady state.
+    """Maps a desired opening ``c`` in [-1, 1] to a valve command that cancels the spool overlap.
 
-    Outside a small band ``|c| > width`` the command is ``±(overlap + (1 - overlap) |c|)``, with each direction's own
-    overlap, so that the metering edge opens by ``|c|``. Inside the band the command is linear through zero and
-    continuous, which avoids the valve chatter that a jump of ±overlap at ``c = 0`` would cause.
+    For ``|c| > width`` the command is ``±(overlap + (1 - overlap) (|c| - width) / (1 - width))``, with each
+    direction's own overlap: the metering edge opens by ``(|c| - width) / (1 - width)``, a slope of about 1. Inside
+    ``|c| <= width`` the command runs linearly from 0 to ``±overlap``, i.e. through the closed region only, so the
+    map is continuous and the flow gain never exceeds that slope: a jump of ±overlap at ``c = 0`` would make the
+    spool chatter, and a band that spreads the opening over a few per cent of ``c`` would make the flow gain steep.
 
     Args:
       valve: the valve whose overlaps are compensated (use the overlaps you believe, e.g. identified ones).
-      width: the linear band around zero, in units of ``c``.
+      width: the band around zero, in units of ``c``, where the command only crosses the overlap.
     """
 
-    def __init__(self, valve: ValveParams, *, width: float = 0.02) -> None:
+    def __init__(self, valve: ValveParams, *, width: float = 0.005) -> None:
         if not 0 < width < 1:
             raise ValueError(f"width must lie in (0, 1), got {width!r}")
         self.overlap_pos, self.overlap_neg = valve.overlaps
@@ -29,7 +31,7 @@ class InverseDeadband:
         """Valve commands for desired openings ``c`` (any shape), saturated to [-1, 1]."""
         c = np.clip(np.asarray(c, dtype=float), -1.0, 1.0)
         overlap = np.where(c >= 0, self.overlap_pos, self.overlap_neg)
-        outside = np.sign(c) * (overlap + (1.0 - overlap) * np.abs(c))
-        edge = overlap + (1.0 - overlap) * self.width
-        inside = c * edge / self.width
-        return np.where(np.abs(c) > self.width, outside, inside)
+        magnitude = np.abs(c)
+        opening = (magnitude - self.width) / (1.0 - self.width)
+        outside = np.sign(c) * (overlap + (1.0 - overlap) * opening)
+        return np.where(magnitude > self.width, outside, c * overlap / self.width)

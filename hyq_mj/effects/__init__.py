@@ -1,5 +1,7 @@
 """Model extensions: the ``Effect`` base class and the effects that ship with hyq_mj."""
 
 from hyq_mj.effects.base import Effect, Readings
+from hyq_mj.effects.delay import SensorDelay
+from hyq_mj.effects.leak import ChamberLeak
 
-__all__ = ["Effect", "Readings"]
+__all__ = ["ChamberLeak", "Effect", "Readings", "SensorDelay"]

@@ -9,6 +9,7 @@ The simulator calls only the hooks an effect overrides, so an unused hook costs 
 - ``flow(sim)``: extra flows into the chambers, ``(q, dq_dp)``, both shape (2, 2) indexed [joint, chamber]
   (chamber 0 = A, piston side; 1 = B, rod side): ``q`` in m³/s and its derivative with respect to the chamber's own
   pressure in m³/(s·Pa). The hydraulic step treats ``dq_dp`` implicitly, so a stiff leak stays stable.
+- ``after_step(sim)``: once at the end of every control step (1 ms); record what a sensor model needs.
 - ``sense(sim, readings)``: turn the true ``Readings`` into what a sensor reports (delay, noise, quantisation).
 
 Hooks run once per MuJoCo step (``force``, ``flow``) or per read-out (``sense``), in the order the effects were
@@ -60,6 +61,10 @@ class Effect:
 
     def flow(self, sim: "Simulator") -> tuple[np.ndarray, np.ndarray]:
         """Extra chamber inflows (2, 2), m³/s, and their pressure derivatives (2, 2), m³/(s·Pa)."""
+        raise NotImplementedError
+
+    def after_step(self, sim: "Simulator") -> None:
+        """Called at the end of every control step."""
         raise NotImplementedError
 
     def sense(self, sim: "Simulator", readings: Readings) -> Readings:
