@@ -32,7 +32,8 @@
       </default>
       <default class="cylinder">
         <tendon width="0.008" rgba="0.25 0.45 0.85 1" damping="500" armature="0.1" frictionloss="75"
-                solreflimit="0.002 1" solimplimit="0.95 0.99 0.001"/>
+                solreflimit="0.002 1" solimplimit="0.95 0.99 0.001"
+                solreffriction="0.005 1" solimpfriction="0.9999 0.9999 0.001"/>
       </default>
       <default class="link">
         <geom type="capsule" size="0.022" rgba="0.7 0.7 0.72 1"/>
