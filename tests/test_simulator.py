@@ -1,0 +1,94 @@
+"""The Simulator's API: commands, read-outs, reset, options, holding still."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hyq_mj import CONTROL_TIMESTEP, HydraulicParams, Simulator
+
+
+def test_step_advances_one_millisecond(sim):
+    t0 = sim.time
+    sim.step([0.0, 0.0])
+    assert sim.time == pytest.approx(t0 + CONTROL_TIMESTEP)
+    fine = Simulator(timestep=1e-4, hydraulic_substeps=3)
+    fine.step([0.0, 0.0])
+    assert fine.time == pytest.approx(1e-3)
+
+
+@pytest.mark.parametrize("bad", [[math.nan, 0.0], [0.0, math.inf], [0.0, -math.inf]])
+def test_non_finite_command_is_a_value_error(sim, bad):
+    with pytest.raises(ValueError, match="finite"):
+        sim.step(bad)
+
+
+@pytest.mark.parametrize("bad", [[0.0], [0.0, 0.0, 0.0], "ab", None])
+def test_malformed_command_is_a_value_error(sim, bad):
+    with pytest.raises(ValueError, match="two numbers"):
+        sim.step(bad)
+
+
+def test_commands_beyond_one_saturate():
+    a, b = Simulator(), Simulator()
+    for _ in range(100):
+        a.step([5.0, -3.0])
+        b.step([1.0, -1.0])
+    assert np.array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.command, [1.0, -1.0])
+
+
+def test_readouts_have_documented_shapes_and_units(sim):
+    sim.reset(np.radians([-20.0, 70.0]))
+    np.testing.assert_allclose(np.degrees(sim.q), [-20.0, 70.0])
+    assert sim.dq.shape == (2,) and sim.pressures.shape == (2, 2) and sim.spool.shape == (2,)
+    assert sim.cylinder_force.shape == sim.joint_torque.shape == sim.lever_arm.shape == (2,)
+    assert 1.6e7 < sim.supply_pressure < 1.8e7  # Pa absolute, at the relief setting
+    np.testing.assert_array_equal(sim.polarity, [1.0, -1.0])
+    # the held posture: the cylinder torques balance gravity
+    np.testing.assert_allclose(sim.joint_torque, sim.data.qfrc_bias[sim.index.dof], rtol=1e-9)
+    assert np.all(sim.piston_position > 0) and np.all(sim.piston_position < 0.07)
+
+
+def test_reset_rejects_angles_outside_the_joint_range(sim):
+    with pytest.raises(ValueError, match=r"q\[1\] \(knee\).*outside the joint range \[20°, 140°\]"):
+        sim.reset([0.0, 0.0])
+    with pytest.raises(ValueError, match="pressures"):
+        sim.reset(pressures=np.full((2, 2), -1.0))
+
+
+def test_bad_options_are_clear_errors():
+    with pytest.raises(ValueError, match="timestep"):
+        Simulator(timestep=3e-4)
+    with pytest.raises(ValueError, match="hydraulic_substeps"):
+        Simulator(hydraulic_substeps=0)
+    with pytest.raises(ValueError, match="unknown scene"):
+        Simulator("table")
+    with pytest.raises(TypeError, match="HydraulicParams"):
+        Simulator(params={"bulk_modulus": 1e9})
+
+
+def test_zero_command_holds_the_fixed_leg_under_gravity():
+    """The overlapped valve is closed: drift under 1° over 2 s."""
+    sim = Simulator()
+    for posture in ([-30.0, 60.0], [-60.0, 90.0], [0.0, 40.0]):
+        sim.reset(np.radians(posture))
+        q0 = sim.q
+        for _ in range(2000):
+            sim.step([0.0, 0.0])
+        drift = np.degrees(np.abs(sim.q - q0))
+        assert drift.max() < 1.0, f"drift {drift} deg from {posture}"
+
+
+def test_params_reach_mujoco():
+    p = HydraulicParams()
+    stiff = Simulator(params=type(p)(friction=type(p.friction)(viscous=900.0)))
+    assert stiff.model.tendon_damping[stiff.index.tendon] == pytest.approx([900.0, 900.0])
+
+
+def test_stroke_must_match_the_model():
+    p = HydraulicParams()
+    with pytest.raises(ValueError, match="stroke"):
+        Simulator(params=type(p)(cylinder=type(p.cylinder)(stroke=0.1)))
