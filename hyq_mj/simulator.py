@@ -88,6 +88,12 @@ class Simulator:
         self._flow_effects = [e for e in self.effects if overrides(e, "flow")]
         self._sense_effects = [e for e in self.effects if overrides(e, "sense")]
         self._step_effects = [e for e in self.effects if overrides(e, "after_step")]
+        # the arguments of every kernel call: arrays the kernel reads and writes in place
+        self._kernel_args = (
+            self._state, self._params, self._command, self._length, self._extra_flow, self._extra_conductance,
+            self._h, self._n_sub, self._ctrl, self._frictionloss,
+        )
+        self._plain = self._n_physics == 1 and not self.effects  # the common case takes the shortest path
         self.reset()
 
     # ----------------------------------------------------------------------------------------------------------
@@ -204,26 +210,26 @@ class Simulator:
     def step(self, u: Sequence[float]) -> None:
         """Advance 1 ms with valve commands ``u = (hip, knee)`` in [-1, 1] (beyond saturates)."""
         try:
-            u0, u1 = u
+            u0, u1 = u.tolist() if type(u) is np.ndarray else u
             u0 = float(u0)
             u1 = float(u1)
-        except (TypeError, ValueError) as error:
+        except (TypeError, ValueError, AttributeError) as error:
             raise ValueError(f"u must be two numbers (hip, knee), got {u!r}") from error
         if not (math.isfinite(u0) and math.isfinite(u1)):
             raise ValueError(f"u must be finite, got {u!r}")
-        command = self._command
-        command[0, 0] = -1.0 if u0 < -1.0 else (1.0 if u0 > 1.0 else u0)
-        command[0, 1] = -1.0 if u1 < -1.0 else (1.0 if u1 > 1.0 else u1)
-        m, d = self.model, self.data
+        self._command[0] = (-1.0 if u0 < -1.0 else (1.0 if u0 > 1.0 else u0),
+                            -1.0 if u1 < -1.0 else (1.0 if u1 > 1.0 else u1))
+        if self._plain:
+            mujoco.mj_step2(self.model, self.data)
+            mujoco.mj_step1(self.model, self.data)
+            hydraulic_step(*self._kernel_args)
+            return
         for _ in range(self._n_physics):
             if self._flow_effects:
                 self._collect_effect_flows()
-            mujoco.mj_step2(m, d)
-            mujoco.mj_step1(m, d)
-            hydraulic_step(
-                self._state, self._params, command, self._length, self._extra_flow, self._extra_conductance,
-                self._h, self._n_sub, self._ctrl, self._frictionloss,
-            )
+            mujoco.mj_step2(self.model, self.data)
+            mujoco.mj_step1(self.model, self.data)
+            hydraulic_step(*self._kernel_args)
             if self._force_effects:
                 self._add_effect_forces()
         for effect in self._step_effects:
