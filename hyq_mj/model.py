@@ -16,8 +16,15 @@ CYLINDERS = ("hip_cylinder", "knee_cylinder")
 
 
 def model_dir() -> pathlib.Path:
-    """The folder that holds ``leg.xml`` and the scenes (installed with the package as ``hyq_mj.models``)."""
-    return pathlib.Path(str(importlib.resources.files("hyq_mj.models") / "hyq_leg"))
+    """The folder that holds ``leg.xml`` and the scenes.
+
+    Installed, it is the package data ``hyq_mj.models``; in a source checkout that shadows the installed package,
+    it is the ``models/`` folder beside ``hyq_mj/``.
+    """
+    try:
+        return pathlib.Path(str(importlib.resources.files("hyq_mj.models") / "hyq_leg"))
+    except ModuleNotFoundError:
+        return pathlib.Path(__file__).resolve().parent.parent / "models" / "hyq_leg"
 
 
 def scene_path(scene: str) -> pathlib.Path:
