@@ -42,10 +42,13 @@ def main(argv: list[str] | None = None) -> int:
     n = int(round((2 * HOLD + TRAVEL) / CONTROL_TIMESTEP))
     errors = np.empty((n, 2))
     start = time.perf_counter()
+    first = 0.0
     for k in range(n):
         r = reference(sim.time)
         sim.step(controller(r, sim.q))
         errors[k] = reference(sim.time) - sim.q
+        if k == 0:
+            first = time.perf_counter() - start  # includes compiling the kernel on a first run
         if (k + 1) % 100 == 0:
             q, rd, p = np.degrees(sim.q), np.degrees(reference(sim.time)), sim.pressures / 1e6
             print(f"{sim.time:5.2f} {q[0]:8.2f} {rd[0]:6.1f} {q[1]:9.2f} {rd[1]:6.1f} {p[0, 0]:7.2f}/{p[0, 1]:<6.2f} "
@@ -53,6 +56,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"{sim.spool[0]:6.3f}{sim.spool[1]:6.3f} {sim.cylinder_force[0]:6.0f}{sim.cylinder_force[1]:7.0f} "
                   f"{sim.joint_torque[0]:6.1f}{sim.joint_torque[1]:7.1f}")
     wall = time.perf_counter() - start
+    if first > 0.2:
+        print(f"(the first step took {first:.1f} s: numba compiled the hydraulic kernel; later runs use its cache)")
+        wall -= first
     rms = np.degrees(np.sqrt(np.mean(errors**2, axis=0)))
     final = np.degrees(errors[-1])
     print(f"tracking error RMS: hip {rms[0]:.2f}°, knee {rms[1]:.2f}°; final: hip {final[0]:+.2f}°, knee {final[1]:+.2f}°")
