@@ -1,71 +1,123 @@
-"""``python -m hyq_mj.run``: a closed-loop hold and a short move of the leg, printing the read-outs.
+"""``python -m hyq_mj.run``: the paper's experiment on the simulator.
 
-The leg starts at rest, holds its posture under PID control for 0.5 s, moves both joints by a smooth
-(minimum-jerk) 20° step in 1 s, and holds again for 0.5 s. Every 100 ms it prints the joint angles and their
-references, the chamber and supply pressures, the spool positions, the cylinder forces and the joint torques.
+The leg, fixed to the table, tracks the walking cycle of Fig. 5 under the classic digital PID (Table 2's PID 2) and
+under position-based gain scheduling (Table 2's three rows), both with the paper's scale factors 0.30 (hip) and 0.80
+(knee) and overlap compensation. It prints IE, IAE and ISE over one period beside the paper's Table 3 and writes
+metrics.json, the figures (Fig. 5, Fig. 8's simulated sine tracking, Fig. 9) and the time series of every run.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
+import json
+import sys
 import time
 
 import numpy as np
+from tqdm import tqdm
 
-from hyq_mj.control.pid import PIDGains
-from hyq_mj.control.position import PositionController
-from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
-from hyq_mj.verification import DEADBAND_WIDTH, HOME, TRACKING_GAINS
+from hyq_mj import figures, outputs
+from hyq_mj.control.paper import TABLE_3
+from hyq_mj.control.scheduling import Workspaces
+from hyq_mj.conventions import paper_from_model
+from hyq_mj.experiment import CONTROLLERS, JOINTS, Run, sine_tracking, walking
+from hyq_mj.trajectory import CycloidGait
 
-MOVE = np.radians([20.0, -20.0])  # rad: hip back, knee straighter
-HOLD, TRAVEL = 0.5, 1.0  # s
+LABELS = {"pid": "PID", "gain_scheduled": "PID with gain scheduling"}
 
 
-def reference(t: float) -> np.ndarray:
-    """Joint references (2,), rad: hold, minimum-jerk move by ``MOVE`` over ``TRAVEL`` seconds, hold."""
-    s = min(max((t - HOLD) / TRAVEL, 0.0), 1.0)
-    return HOME + MOVE * (10 * s**3 - 15 * s**4 + 6 * s**5)
+def _cycles(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number of walking cycles, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m hyq_mj.run", description=__doc__.split("\n\n")[1].replace("\n", " "))
+    p.add_argument("--out", metavar="DIR", help="output folder (must be new or empty; default: a new runs/<timestamp>/)")
+    p.add_argument("--cycles", type=_cycles, default=2, metavar="N",
+                   help="walking cycles per controller, 2 s each; the metrics cover the last one (default 2)")
+    p.add_argument("--controller", choices=("pid", "gs", "both"), default="both",
+                   help="classic PID, gain scheduling, or both (default both)")
+    p.add_argument("--scene", choices=("fixed", "slider"), default="fixed",
+                   help="leg on the table (the paper's experiment, default) or on the slider with foot contact")
+    p.add_argument("--gains", metavar="FILE.json",
+                   help='gains of your own, in V/rad, V/(rad·s), V·s/rad as applied: {"pid": {"kp": [hip, knee], '
+                        '"ki": [..], "kd": [..]}, "gain_scheduled": [three such, PID 1 to PID 3]}')
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def table(runs: dict[str, Run]) -> str:
+    """The Table 3 layout: per controller and joint, the simulated value beside the paper's."""
+    names = [n for n in CONTROLLERS if n in runs]
+    head1 = f"{'':6}" + "".join(f"{LABELS[n]:^44}" for n in names)
+    head2 = f"{'':6}" + "".join(f"{joint:^22}" for n in names for joint in JOINTS)
+    head3 = f"{'':6}" + "".join(f"{'sim':>11}{'paper':>11}" for n in names for joint in JOINTS)
+    rows = [head1, head2, head3]
+    for key in ("IE", "IAE", "ISE", "RMS", "max"):
+        cells = []
+        for n in names:
+            for joint in JOINTS:
+                sim = getattr(runs[n].metrics[joint], key)
+                paper = TABLE_3[n][joint].get(key)
+                cells.append(f"{sim:11.2f}" + (f"{paper:11.2f}" if paper is not None else f"{'—':>11}"))
+        rows.append(f"{key:6}" + "".join(cells))
+    return "\n".join(rows)
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m hyq_mj.run", description=__doc__.splitlines()[0])
-    parser.add_argument("--scene", choices=("fixed", "slider"), default="fixed", help="leg on a table or on the slider")
-    args = parser.parse_args(argv)
-    sim = Simulator(args.scene)
-    sim.reset(HOME)
-    controller = PositionController(sim, TRACKING_GAINS, deadband_width=DEADBAND_WIDTH)
-    gains: PIDGains = controller.pid.gains
-    print(f"hyq_mj: HyQ leg, scene '{args.scene}', 1 kHz; PID kp={gains.kp} 1/rad (x10 V) with overlap compensation")
-    print(f"{'t s':>5} {'hip deg':>8} {'ref':>6} {'knee deg':>9} {'ref':>6} {'hip pA/pB MPa':>14} {'knee pA/pB MPa':>15} "
-          f"{'pS MPa':>7} {'spool':>12} {'force N':>13} {'torque N·m':>13}")
-    n = int(round((2 * HOLD + TRAVEL) / CONTROL_TIMESTEP))
-    errors = np.empty((n, 2))
+    args = parser().parse_args(argv)
+    try:
+        custom = outputs.read_gains(args.gains) if args.gains else {}
+        out = outputs.new_run_dir(args.out)
+    except outputs.OutputError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    gait = CycloidGait()
+    wanted = {"pid": ["pid"], "gs": ["gain_scheduled"], "both": ["pid", "gain_scheduled"]}[args.controller]
+    workspaces = Workspaces.paper(custom.get("gain_scheduled"))
+    steps = int(round(args.cycles * gait.period * 1000)) * len(wanted)
     start = time.perf_counter()
-    first = 0.0
-    for k in range(n):
-        r = reference(sim.time)
-        sim.step(controller(r, sim.q))
-        errors[k] = reference(sim.time) - sim.q
-        if k == 0:
-            first = time.perf_counter() - start  # includes compiling the kernel on a first run
-        if (k + 1) % 100 == 0:
-            q, rd, p = np.degrees(sim.q), np.degrees(reference(sim.time)), sim.pressures / 1e6
-            print(f"{sim.time:5.2f} {q[0]:8.2f} {rd[0]:6.1f} {q[1]:9.2f} {rd[1]:6.1f} {p[0, 0]:7.2f}/{p[0, 1]:<6.2f} "
-                  f"{p[1, 0]:8.2f}/{p[1, 1]:<6.2f} {sim.supply_pressure / 1e6:7.2f} "
-                  f"{sim.spool[0]:6.3f}{sim.spool[1]:6.3f} {sim.cylinder_force[0]:6.0f}{sim.cylinder_force[1]:7.0f} "
-                  f"{sim.joint_torque[0]:6.1f}{sim.joint_torque[1]:7.1f}")
+    runs: dict[str, Run] = {}
+    with tqdm(total=steps, unit="ms", desc="simulating", disable=args.quiet, file=sys.stderr) as bar:
+        for name in wanted:
+            runs[name] = walking(name, gait=gait, cycles=args.cycles, scene=args.scene, pid_gains=custom.get("pid"),
+                                 workspaces=workspaces, progress=bar.update)
+    sine = sine_tracking(scene=args.scene, gains=custom.get("pid"))
     wall = time.perf_counter() - start
-    if first > 0.2:
-        print(f"(the first step took {first:.1f} s: numba compiled the hydraulic kernel; later runs use its cache)")
-        wall -= first
-    rms = np.degrees(np.sqrt(np.mean(errors**2, axis=0)))
-    final = np.degrees(errors[-1])
-    print(f"tracking error RMS: hip {rms[0]:.2f}°, knee {rms[1]:.2f}°; final: hip {final[0]:+.2f}°, knee {final[1]:+.2f}°")
-    print(f"{sim.time:.1f} s simulated in {wall:.2f} s wall time ({sim.time / wall:.0f}× real time)")
-    if not np.all(np.isfinite(errors)) or math.isnan(sim.supply_pressure):
-        print("error: the simulation produced non-finite values")
-        return 1
+
+    # the borders each joint switches at, paper convention, deg (with a shared selector: the selector's borders)
+    chooser = [j if workspaces.selector is None else workspaces.selector for j in range(2)]
+    borders = {joint: [float(np.degrees(paper_from_model(np.array([b, b]))[chooser[j]]))
+                       for b in workspaces.borders[chooser[j]]] for j, joint in enumerate(JOINTS)}
+    doc = outputs.metrics_document(runs, borders)
+    doc["paper_table_3"] = {n: TABLE_3[n] for n in runs}
+    doc["setup"] = {"scene": args.scene, "cycles": args.cycles, "gains": "custom" if custom else "paper"}
+    (out / "metrics.json").write_text(json.dumps(doc, indent=2) + "\n")
+    for name, run in runs.items():
+        outputs.write_csv(run, out / f"{name}.csv")
+    outputs.write_csv(sine, out / "sine.csv")
+    figures.walking_cycle(gait, workspaces, out / "fig5_walking_cycle.png")
+    figures.sine(sine, out / "fig8_sine_tracking.png")
+    if len(runs) == 2:
+        figures.comparison(runs["pid"], runs["gain_scheduled"], out / "fig9_pid_vs_gain_scheduling.png")
+
+    print(f"Walking cycle, {args.scene} scene, {args.cycles} cycle(s) of {gait.period:.0f} s per controller; "
+          f"criteria over the last period, deg, deg·s, deg²·s (paper Table 3 beside)")
+    print(table(runs))
+    if "gain_scheduled" in runs:
+        s = doc["switches_per_cycle"]
+        by = "" if workspaces.selector is None else f" (both joints on the {JOINTS[workspaces.selector]} angle)"
+        print(f"gain switches in the last cycle{by}: " + "; ".join(
+            f"{joint} " + ", ".join(f"{count} at {border}" for border, count in s[joint].items()) for joint in JOINTS))
+    print("valve direction reversals per cycle: " + "; ".join(
+        f"{LABELS[n]}: hip {r['hip']}, knee {r['knee']}" for n, r in doc["valve_reversals_per_cycle"].items()))
+    print(f"wrote {out}/ (metrics.json, CSV time series, figures) in {wall:.1f} s of simulation")
     return 0
 
 

@@ -41,6 +41,15 @@ class DigitalPID:
     With ``limit`` set, the output is clipped to ±limit and the integral stops growing while the output is
     clipped in the direction of the error (conditional integration); ``limit=None`` is the paper's plain form.
 
+    ``retune(gains, transfer=...)`` changes the gains from the next sample on, in one of three ways:
+
+    - ``"ramp"``: the gains move linearly to the new ones over ``ramp_samples`` samples, so the output changes
+      gradually and the integral keeps its meaning (no kick, no bias);
+    - ``"bumpless"``: the gains change at once and the integral absorbs the difference so that the output at that
+      sample equals the old gains' output (classic bumpless transfer; the integral then holds a bias that decays
+      slowly);
+    - ``"step"``: the gains change at once (the output may jump).
+
     Args:
       gains: the PID gains.
       sample_time: Ts, s.
@@ -52,25 +61,55 @@ class DigitalPID:
             raise ValueError(f"sample_time must be > 0 s, got {sample_time!r}")
         if limit is not None and not limit > 0:
             raise ValueError(f"limit must be > 0 or None, got {limit!r}")
+        if not isinstance(gains, PIDGains):
+            raise TypeError(f"gains must be PIDGains, got {type(gains).__name__}")
         self.gains = gains
         self.sample_time = float(sample_time)
         self.limit = limit
-        self._kp = np.array(gains.kp)
-        self._ki = np.array(gains.ki)
-        self._kd = np.array(gains.kd)
+        self._k = _stack(gains)  # (3, 2): kp, ki, kd in use, per joint
         self.reset()
 
     def reset(self) -> None:
-        """Forget the integral and the previous error (the first derivative term is then zero)."""
+        """Forget the integral, the previous error (the first derivative term is then zero) and any transfer."""
         self.integral = np.zeros(2)
         self._previous: np.ndarray | None = None
+        self._ramp: tuple[np.ndarray, np.ndarray, int, int] | None = None  # start, target, samples, done
+        self._rebase: np.ndarray | None = None  # bumpless target, applied at the next sample
+
+    def retune(self, gains: PIDGains, *, transfer: str = "ramp", ramp_samples: int = 50) -> None:
+        """Use ``gains`` from the next sample on; ``transfer`` is ``"ramp"``, ``"bumpless"`` or ``"step"``."""
+        if not isinstance(gains, PIDGains):
+            raise TypeError(f"gains must be PIDGains, got {type(gains).__name__}")
+        if not (isinstance(ramp_samples, int) and ramp_samples >= 1):
+            raise ValueError(f"ramp_samples must be a whole number >= 1, got {ramp_samples!r}")
+        target = _stack(gains)
+        self.gains = gains
+        self._ramp = self._rebase = None
+        if transfer == "step":
+            self._k = target
+        elif transfer == "bumpless":
+            self._rebase = target
+        elif transfer == "ramp":
+            self._ramp = (self._k.copy(), target, ramp_samples, 0)
+        else:
+            raise ValueError(f"transfer must be 'ramp', 'bumpless' or 'step', got {transfer!r}")
 
     def __call__(self, error: np.ndarray) -> np.ndarray:
         """Output (2,) for the tracking error (2,), rad (reference minus measurement)."""
         e = np.asarray(error, dtype=float)
         previous = e if self._previous is None else self._previous
-        integral = self.integral + self._ki * self.sample_time * 0.5 * (e + previous)
-        u = self._kp * e + integral + self._kd * (e - previous) / self.sample_time
+        if self._ramp is not None:
+            start, target, samples, done = self._ramp
+            done += 1
+            self._k = start + (target - start) * (done / samples)
+            self._ramp = None if done == samples else (start, target, samples, done)
+        ts = self.sample_time
+        kp, ki, kd = self._k
+        integral = self.integral + ki * ts * 0.5 * (e + previous)
+        u = kp * e + integral + kd * (e - previous) / ts
+        if self._rebase is not None:  # bumpless: the new gains' integral absorbs the difference
+            self._k, self._rebase = self._rebase, None
+            integral = u - self._k[0] * e - self._k[2] * (e - previous) / ts
         if self.limit is not None:
             clipped = np.clip(u, -self.limit, self.limit)
             winding = (clipped != u) & (np.sign(e) == np.sign(u))
@@ -79,3 +118,7 @@ class DigitalPID:
         self.integral = integral
         self._previous = e
         return u
+
+
+def _stack(gains: PIDGains) -> np.ndarray:
+    return np.array([gains.kp, gains.ki, gains.kd], dtype=float)

@@ -1,4 +1,5 @@
-"""Joint position control: the digital PID, the valve polarity and the overlap compensation in one policy."""
+"""Joint position control: the digital PID, optional gain scheduling, the valve polarity and the overlap
+compensation in one policy."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import numpy as np
 
 from hyq_mj.control.deadband import InverseDeadband
 from hyq_mj.control.pid import DigitalPID, PIDGains
+from hyq_mj.control.scheduling import GainScheduler, Workspaces
 from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
 
 
@@ -14,23 +16,55 @@ class PositionController:
 
     Args:
       sim: the simulator whose valve overlaps and polarity are used.
-      gains: PID gains, error in rad, output in normalised command.
-      deadband_width: linear band of the overlap compensation; ``None`` turns the compensation off.
-      limit: PID output bound, or ``None`` for the paper's plain form.
+      gains: fixed PID gains (error in rad, output in normalised command), or ``Workspaces`` for gain scheduling on
+        the measured joint angles, with bumpless transfer at every switch.
+      deadband_width: band of the overlap compensation; ``None`` turns the compensation off.
+      limit: PID output bound with anti-windup, or ``None`` for the paper's plain form.
+      schedule_on: ``"reference"`` (the position within the walking cycle, the default) or ``"measured"`` (the
+        joint angles): the variable that picks the workspace.
+      transfer: how the gains change at a switch (``DigitalPID.retune``): ``"ramp"`` over ``ramp_time``,
+        ``"bumpless"`` or ``"step"``.
+      ramp_time: s.
     """
 
     def __init__(
-        self, sim: Simulator, gains: PIDGains, *, deadband_width: float | None = 0.005, limit: float | None = 1.0
+        self,
+        sim: Simulator,
+        gains: PIDGains | Workspaces,
+        *,
+        deadband_width: float | None = 0.005,
+        limit: float | None = 1.0,
+        schedule_on: str = "reference",
+        transfer: str = "ramp",
+        ramp_time: float = 0.05,
     ) -> None:
-        self.pid = DigitalPID(gains, CONTROL_TIMESTEP, limit=limit)
+        if schedule_on not in ("reference", "measured"):
+            raise ValueError(f"schedule_on must be 'reference' or 'measured', got {schedule_on!r}")
+        self.schedule_on = schedule_on
+        self.transfer = transfer
+        self.ramp_samples = max(1, int(round(ramp_time / CONTROL_TIMESTEP)))
+        self.scheduler = GainScheduler(gains) if isinstance(gains, Workspaces) else None
+        if self.scheduler is None and not isinstance(gains, PIDGains):
+            raise TypeError(f"gains must be PIDGains or Workspaces, got {type(gains).__name__}")
+        first = gains if self.scheduler is None else gains.gains[1]
+        self.pid = DigitalPID(first, CONTROL_TIMESTEP, limit=limit)
         self.compensate = None if deadband_width is None else InverseDeadband(sim.params.valve, width=deadband_width)
         self.polarity = sim.polarity
 
-    def reset(self) -> None:
-        """Forget the PID's integral and previous error."""
+    def reset(self, q: np.ndarray | None = None) -> None:
+        """Forget the PID's integral and previous error; with a scheduler, start in the workspaces of ``q`` (rad,
+        the reference or the measured angles, as ``schedule_on`` says)."""
         self.pid.reset()
+        if self.scheduler is not None:
+            self.scheduler.current = None
+            if q is not None:
+                self.scheduler.reset(q)
+                self.pid.retune(self.scheduler.gains(), transfer="step")
 
     def __call__(self, reference: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Valve commands (2,) for joint references and measured angles (2,), rad."""
+        if self.scheduler is not None:
+            if self.scheduler.update(reference if self.schedule_on == "reference" else q):
+                self.pid.retune(self.scheduler.gains(), transfer=self.transfer, ramp_samples=self.ramp_samples)
         c = self.polarity * self.pid(np.asarray(reference) - np.asarray(q))
         return c if self.compensate is None else self.compensate(c)

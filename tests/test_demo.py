@@ -1,4 +1,4 @@
-"""``python -m hyq_mj.run``: the main job runs and prints the read-outs."""
+"""``python -m hyq_mj.demo``: the main job runs and prints the read-outs."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import sys
 
 
 def test_run_holds_and_moves_the_leg():
-    out = subprocess.run([sys.executable, "-m", "hyq_mj.run"], capture_output=True, text=True, timeout=120)
+    out = subprocess.run([sys.executable, "-m", "hyq_mj.demo"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()
     assert any("hip pA/pB MPa" in line for line in lines)
@@ -19,6 +19,6 @@ def test_run_holds_and_moves_the_leg():
 
 
 def test_run_rejects_a_bad_option():
-    out = subprocess.run([sys.executable, "-m", "hyq_mj.run", "--scene", "table"], capture_output=True, text=True)
+    out = subprocess.run([sys.executable, "-m", "hyq_mj.demo", "--scene", "table"], capture_output=True, text=True)
     assert out.returncode == 2
     assert "invalid choice: 'table'" in out.stderr
