@@ -1,4 +1,4 @@
-"""Ahead-of-use compilation of the hydraulic laws with numba.
+"""Compilation of the hydraulic laws with numba (on first call, cached on disk).
 
 ``jit(f)`` compiles ``f`` on first call and caches the machine code on disk. The plain Python function stays
 available as ``f.py_func``: the tests run both and compare them. Setting the environment variable

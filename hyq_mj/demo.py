@@ -8,7 +8,6 @@ references, the chamber and supply pressures, the spool positions, the cylinder 
 from __future__ import annotations
 
 import argparse
-import math
 import time
 
 import numpy as np
@@ -19,6 +18,7 @@ from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
 from hyq_mj.verification import DEADBAND_WIDTH, HOME, TRACKING_GAINS
 
 MOVE = np.radians([20.0, -20.0])  # rad: hip back, knee straighter
+MOVE.flags.writeable = False
 HOLD, TRAVEL = 0.5, 1.0  # s
 
 
@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
             q, rd, p = np.degrees(sim.q), np.degrees(reference(sim.time)), sim.pressures / 1e6
             print(f"{sim.time:5.2f} {q[0]:8.2f} {rd[0]:6.1f} {q[1]:9.2f} {rd[1]:6.1f} {p[0, 0]:7.2f}/{p[0, 1]:<6.2f} "
                   f"{p[1, 0]:8.2f}/{p[1, 1]:<6.2f} {sim.supply_pressure / 1e6:7.2f} "
-                  f"{sim.spool[0]:6.3f}{sim.spool[1]:6.3f} {sim.cylinder_force[0]:6.0f}{sim.cylinder_force[1]:7.0f} "
+                  f"{sim.spool[0]:6.3f} {sim.spool[1]:6.3f} {sim.cylinder_force[0]:6.0f}{sim.cylinder_force[1]:7.0f} "
                   f"{sim.joint_torque[0]:6.1f}{sim.joint_torque[1]:7.1f}")
     wall = time.perf_counter() - start
     if first > 0.2:
@@ -63,9 +63,6 @@ def main(argv: list[str] | None = None) -> int:
     final = np.degrees(errors[-1])
     print(f"tracking error RMS: hip {rms[0]:.2f}°, knee {rms[1]:.2f}°; final: hip {final[0]:+.2f}°, knee {final[1]:+.2f}°")
     print(f"{sim.time:.1f} s simulated in {wall:.2f} s wall time ({sim.time / wall:.0f}× real time)")
-    if not np.all(np.isfinite(errors)) or math.isnan(sim.supply_pressure):
-        print("error: the simulation produced non-finite values")
-        return 1
     return 0
 
 

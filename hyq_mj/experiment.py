@@ -126,6 +126,7 @@ def walking(
 
 
 SINE_CENTRE = model_from_paper(np.radians([64.0, 64.0]))  # rad: PID 2's operating point
+SINE_CENTRE.flags.writeable = False
 SINE_AMPLITUDE = np.radians(10.0)  # rad
 SINE_FREQUENCY = 0.5  # Hz
 

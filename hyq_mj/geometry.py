@@ -49,3 +49,4 @@ class Mounting:
 HIP = Mounting(a=0.3044, b=0.0377, eps1=math.radians(6.03), eps2=math.radians(24.0), law="sin")
 KNEE = Mounting(a=0.3041, b=0.0390, eps1=math.radians(9.46), eps2=math.radians(-20.0), law="cos")
 JOINT_RANGE = np.radians([[-70.0, 50.0], [20.0, 140.0]])  # IROS10 Table I, rad
+JOINT_RANGE.flags.writeable = False

@@ -46,6 +46,7 @@ class LegIndex:
       foot_site: id of the foot site.
       foot_geom: id of the foot geom.
       slider_qpos: qpos address of the slider joint, or -1 on the fixed scene.
+      foot_spring: id of the foot's spring (slide) joint.
       joint_range: (2, 2) joint limits in rad.
       closed_length: (2,) cylinder pin-to-pin length at zero stroke, m (lower end of the tendon range).
       stroke: (2,) cylinder stroke, m (span of the tendon range).
@@ -58,6 +59,7 @@ class LegIndex:
     foot_site: int
     foot_geom: int
     slider_qpos: int
+    foot_spring: int
     joint_range: np.ndarray
     closed_length: np.ndarray
     stroke: np.ndarray
@@ -84,6 +86,7 @@ class LegIndex:
             foot_site=ident(mujoco.mjtObj.mjOBJ_SITE, "foot"),
             foot_geom=ident(mujoco.mjtObj.mjOBJ_GEOM, "foot"),
             slider_qpos=int(model.jnt_qposadr[slider]) if slider >= 0 else -1,
+            foot_spring=ident(mujoco.mjtObj.mjOBJ_JOINT, "foot_spring"),
             joint_range=model.jnt_range[joints].copy(),
             closed_length=ranges[:, 0].copy(),
             stroke=(ranges[:, 1] - ranges[:, 0]).copy(),

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Iterable, Sequence
 
 import mujoco
 import numpy as np
 
+from hyq_mj import _validate
 from hyq_mj import model as leg_model
 from hyq_mj.effects.base import Effect, Readings, overrides
 from hyq_mj.hydraulics import layout as L
@@ -46,14 +48,18 @@ class Simulator:
         hydraulic_substeps: int = 1,
         effects: Iterable[Effect] = (),
     ) -> None:
+        if not isinstance(scene, str):
+            raise TypeError(f"scene must be a scene name ({', '.join(leg_model.SCENES)}), got {type(scene).__name__}"
+                            " (pass parameters as params=...)")
         params = HydraulicParams() if params is None else params
         if not isinstance(params, HydraulicParams):
             raise TypeError(f"params must be a HydraulicParams, got {type(params).__name__}")
-        ratio = CONTROL_TIMESTEP / timestep if timestep > 0 else math.inf
+        if not (isinstance(timestep, numbers.Real) and not isinstance(timestep, bool) and timestep > 0):
+            raise ValueError(f"timestep must be a number of seconds > 0, got {timestep!r}")
+        ratio = CONTROL_TIMESTEP / float(timestep)
         if not (math.isfinite(ratio) and abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1):
             raise ValueError(f"timestep must be 1 ms divided by a whole number, got {timestep!r} s")
-        if not (isinstance(hydraulic_substeps, int) and hydraulic_substeps >= 1):
-            raise ValueError(f"hydraulic_substeps must be a whole number >= 1, got {hydraulic_substeps!r}")
+        hydraulic_substeps = _validate.whole(hydraulic_substeps, "hydraulic_substeps", 1)
         self.scene = scene
         self.params = params
         self.model, self.index = leg_model.load(scene)
@@ -148,19 +154,26 @@ class Simulator:
         if dq is not None:
             d.qvel[idx.dof] = _vector(dq, "dq", "rad/s")
         mujoco.mj_forward(m, d)
-        if idx.slider_qpos >= 0 and q is not None:
-            # put the foot on the floor
+        if idx.slider_qpos >= 0:
+            # stand: the foot spring carries the whole weight, the foot sits on the floor
+            weight = mujoco.mj_getTotalmass(m) * -m.opt.gravity[2]
+            d.qpos[m.jnt_qposadr[idx.foot_spring]] = weight / m.jnt_stiffness[idx.foot_spring]  # + compresses
+            mujoco.mj_forward(m, d)
             d.qpos[idx.slider_qpos] -= d.geom_xpos[idx.foot_geom, 2] - m.geom_size[idx.foot_geom, 0]
             mujoco.mj_forward(m, d)
-        fluid, supply = self.params.fluid, self.params.supply
+        fluid = self.params.fluid
         s = self._state[0]
         s[:] = 0.0
         s[L.PS] = self._steady_supply_pressure()
         if pressures is None:
             pressures = self._holding_pressures(s[L.PS])
-        pressures = np.asarray(pressures, dtype=float)
+        try:
+            pressures = np.asarray(pressures, dtype=float)
+        except (TypeError, ValueError):
+            pressures = np.full(1, np.nan)
         if pressures.shape != (2, 2) or not np.all(np.isfinite(pressures)) or np.any(pressures <= 0):
-            raise ValueError(f"pressures must be a (2, 2) array of finite absolute pressures > 0 Pa, got {pressures!r}")
+            raise ValueError(f"pressures must be a (2, 2) array [joint, A/B] of finite absolute pressures > 0 Pa, "
+                             f"got {pressures!r}")
         for j in range(2):
             o = j * L.JOINT_STATE
             s[o + L.PA], s[o + L.PB] = pressures[j]
@@ -202,15 +215,27 @@ class Simulator:
         return out
 
     def _gravity_forces(self) -> np.ndarray:
-        """Cylinder forces (2,), N, that balance the joints' bias forces at the current state."""
-        bias = self.data.qfrc_bias[self.index.dof]
-        return bias / self.lever_arm
+        """Cylinder forces (2,), N, that hold the leg still at the current state.
+
+        On the table they balance the joints' bias forces; on the slider the foot also carries the whole weight on
+        the floor, whose reaction acts on the joints through the foot's Jacobian.
+        """
+        m, d, idx = self.model, self.data, self.index
+        torque = d.qfrc_bias.copy()
+        if idx.slider_qpos >= 0:
+            jac = np.zeros((3, m.nv))
+            mujoco.mj_jacSite(m, d, jac, None, idx.foot_site)
+            weight = mujoco.mj_getTotalmass(m) * -m.opt.gravity[2]
+            torque -= jac[2] * weight
+        return torque[idx.dof] / self.lever_arm
 
     # ----------------------------------------------------------------------------------------------------------
     def step(self, u: Sequence[float]) -> None:
         """Advance 1 ms with valve commands ``u = (hip, knee)`` in [-1, 1] (beyond saturates)."""
         try:
             u0, u1 = u.tolist() if type(u) is np.ndarray else u
+            if isinstance(u0, (str, bytes)) or isinstance(u1, (str, bytes)):
+                raise TypeError
             u0 = float(u0)
             u1 = float(u1)
         except (TypeError, ValueError, AttributeError) as error:
@@ -239,13 +264,15 @@ class Simulator:
         self._extra_flow[:] = 0.0
         self._extra_conductance[:] = 0.0
         for effect in self._flow_effects:
-            q, dq = effect.flow(self)
-            self._extra_flow[0] += np.asarray(q, dtype=float).reshape(4)
-            self._extra_conductance[0] += np.asarray(dq, dtype=float).reshape(4)
+            out = effect.flow(self)
+            if not (isinstance(out, tuple) and len(out) == 2):
+                raise ValueError(f"{type(effect).__name__}.flow must return (q, dq_dp), got {out!r}")
+            self._extra_flow[0] += _effect_array(out[0], (2, 2), effect, "flow q", "m³/s")
+            self._extra_conductance[0] += _effect_array(out[1], (2, 2), effect, "flow dq_dp", "m³/(s·Pa)")
 
     def _add_effect_forces(self) -> None:
         for effect in self._force_effects:
-            self._ctrl[0] += np.asarray(effect.force(self), dtype=float).reshape(2)
+            self._ctrl[0] += _effect_array(effect.force(self), (2,), effect, "force", "N")
 
     # ---------------------------------------------------------------------------------------- read-outs (SI) ---
     @property
@@ -362,11 +389,25 @@ class Simulator:
         r = self.truth()
         for effect in self._sense_effects:
             r = effect.sense(self, r)
+            if not isinstance(r, Readings):
+                raise ValueError(f"{type(effect).__name__}.sense must return Readings, got {type(r).__name__}")
         return r
 
     def _joint_field(self, field: int) -> np.ndarray:
         s = self._state[0]
         return np.array([s[field], s[L.JOINT_STATE + field]])
+
+
+def _effect_array(value: object, shape: tuple[int, ...], effect: Effect, hook: str, unit: str) -> np.ndarray:
+    """An effect's output as a flat float array of ``shape``; anything else is a ValueError naming the effect."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        array = None
+    if array is None or array.shape != shape or not np.all(np.isfinite(array)):
+        raise ValueError(f"{type(effect).__name__}.{hook} must be finite numbers of shape {shape} in {unit}, "
+                         f"got {value!r}")
+    return array.reshape(-1)
 
 
 def _vector(value: Sequence[float], name: str, unit: str) -> np.ndarray:

@@ -13,6 +13,7 @@ from hyq_mj.control.position import PositionController
 from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
 
 HOME = np.radians([-30.0, 60.0])  # rad: the posture both scenarios start from and move around
+HOME.flags.writeable = False
 SINE_AMPLITUDE = math.radians(15.0)  # rad
 SINE_FREQUENCY = 0.5  # Hz
 TRACKING_GAINS = PIDGains(kp=(0.2, 0.2), ki=(2.0, 2.0), kd=(0.0, 0.0))  # 1/rad, 1/(rad·s), s/rad (× 10 V)

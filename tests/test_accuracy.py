@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from hyq_mj import Simulator
@@ -14,8 +15,11 @@ def test_default_run_matches_the_fine_reference(scenario):
     ref = scenario(v.reference_simulator())
     assert v.nrmse(fast.q, ref.q).max() < 0.01
     assert v.nrmse(fast.pressures.reshape(-1, 4), ref.pressures.reshape(-1, 4)).max() < 0.02
-    # the scenarios really move: ±15° sines, and the open-loop pistons stay inside their stroke
+    # the scenarios really move (more than 17° on each joint) without reaching the joint stops
     assert (ref.q.max(axis=0) - ref.q.min(axis=0)).min() > 0.3
+    sim = Simulator()
+    assert np.all(ref.q.min(axis=0) > sim.index.joint_range[:, 0] + 0.05)
+    assert np.all(ref.q.max(axis=0) < sim.index.joint_range[:, 1] - 0.05)
 
 
 def test_reference_is_converged():
@@ -27,7 +31,5 @@ def test_reference_is_converged():
 
 
 def test_nrmse_is_rms_over_range():
-    import numpy as np
-
     ref = np.array([[0.0], [1.0], [2.0], [3.0]])
     assert v.nrmse(ref + 0.3, ref)[0] == pytest.approx(0.1)

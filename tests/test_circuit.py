@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import pathlib
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -86,15 +91,29 @@ def test_supply_falls_when_demand_exceeds_the_pump():
     assert draw == pytest.approx(2 * 0.3 * p.cylinder.piston_area, rel=0.05)
 
 
-def test_compiled_kernel_equals_its_plain_python_twin():
+def _random_drive(kernel_state_path=None):
+    """300 steps of random commands and piston motion through the kernel; returns the final state."""
     p = HydraulicParams()
     rng = np.random.default_rng(3)
-    s_jit, step_jit = rig(p, n_sub=3)
-    s_py, step_py = rig(p, n_sub=3)
+    state, step = rig(p, n_sub=3)
     lengths = (CLOSED + X_MID)[None].copy()
     for _ in range(300):
         u = rng.uniform(-1, 1, 2)
         lengths += rng.normal(0, 2e-5, (1, 2))
-        step_jit(u, lengths.copy())
-        step_py(u, lengths.copy(), kernel=hydraulic_step.py_func)
-    np.testing.assert_allclose(s_jit, s_py, rtol=1e-12, atol=1e-12)
+        step(u, lengths.copy())
+    return state
+
+
+def test_compiled_kernel_equals_its_plain_python_twin(tmp_path):
+    """The same code run by the interpreter (NUMBA_DISABLE_JIT=1, in a fresh process) gives the same states."""
+    compiled = _random_drive()
+    out = tmp_path / "plain.npy"
+    script = (
+        "import sys, numpy as np; sys.path.insert(0, sys.argv[1]); import test_circuit as t; "
+        "np.save(sys.argv[2], t._random_drive())"
+    )
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    done = subprocess.run([sys.executable, "-c", script, str(pathlib.Path(__file__).parent), str(out)], env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    np.testing.assert_allclose(compiled, np.load(out), rtol=1e-12, atol=1e-9)

@@ -76,8 +76,9 @@ def test_integrated_flows_equal_volume_change_plus_compression():
     assert np.abs(volume_change).max() > 1e-6  # the pistons really moved
 
 
-def _held(load_factor: float) -> tuple[float, float]:
-    """Piston displacement (m) over 0.3 s after an extra hip load of ``load_factor`` × breakaway, and its size."""
+def _held(load_factor: float) -> tuple[float, float, float]:
+    """Piston displacement (m) over 0.3 s after an extra hip load of ``load_factor`` × breakaway, the load (N) and
+    the oil columns' stiffness there (N/m)."""
     sim = Simulator(params=no_leakage())
     sim.reset(np.radians([-30.0, 60.0]))
     for _ in range(50):
@@ -87,26 +88,21 @@ def _held(load_factor: float) -> tuple[float, float]:
     sim.data.qfrc_applied[sim.index.dof[0]] = extra * sim.lever_arm[0]
     for _ in range(300):
         sim.step([0.0, 0.0])
-    return abs(sim.piston_position[0] - x0), extra
+    cyl, beta = sim.params.cylinder, sim.params.fluid.bulk_modulus
+    v_a, v_b = cyl.chamber_volumes(x0)
+    stiffness = beta * (cyl.piston_area**2 / v_a + cyl.ring_area**2 / v_b)
+    return abs(sim.piston_position[0] - x0), extra, stiffness
 
 
 def test_a_joint_loaded_below_breakaway_does_not_creep():
-    moved, extra = _held(0.5)
-    sim = Simulator()
-    cyl, beta = sim.params.cylinder, sim.params.fluid.bulk_modulus
-    v_a, v_b = cyl.chamber_volumes(sim.piston_position[0])
-    on_oil_alone = extra / (beta * (cyl.piston_area**2 / v_a + cyl.ring_area**2 / v_b))
+    moved, extra, stiffness = _held(0.5)
     assert moved < 1e-7  # m, against 4.5e-5 m if the oil column alone took the load
-    assert moved < 1e-2 * on_oil_alone
+    assert moved < 1e-2 * extra / stiffness
 
 
 def test_a_joint_loaded_above_breakaway_moves_onto_the_oil_column():
-    moved, extra = _held(3.0)
-    sim = Simulator()
-    cyl, beta = sim.params.cylinder, sim.params.fluid.bulk_modulus
-    v_a, v_b = cyl.chamber_volumes(sim.piston_position[0])
-    stiffness = beta * (cyl.piston_area**2 / v_a + cyl.ring_area**2 / v_b)
+    moved, extra, stiffness = _held(3.0)
     # It slides onto the oil column and sticks again wherever the spring force is within the breakaway force of
     # the load (a suddenly applied load overshoots): |K x - F| <= F_S.
-    f_s = sim.params.friction.static
+    f_s = HydraulicParams().friction.static
     assert (extra - f_s) / stiffness * 0.95 <= moved <= (extra + f_s) / stiffness * 1.05

@@ -32,23 +32,51 @@ def test_force_hook_acts_like_an_external_load():
 
 
 def test_chamber_leak_drains_at_the_hand_computed_rate():
-    """A leak G from every chamber to tank, the leg locked by its stops and the valves closed: the pressure in a
-    chamber of volume V falls as dp/dt = -β G (p - p_T) / V (with the oil-column motion it allows)."""
+    """A leak G from every chamber to tank, valves closed and without internal leakage: the only inflow is the leak,
+    so each chamber's cumulative inflow is -G Σ (p - p_T) dt (implicit in the pressure, as the kernel treats it),
+    and all four pressures fall while the leg sags onto the softened oil columns."""
     g = 2e-13
     sim = Simulator(params=no_leakage(), effects=[ChamberLeak(g)])
     sim.reset(np.radians([-30.0, 60.0]))
     p0 = sim.pressures
-    sim.step([0.0, 0.0])
-    flows = sim.chamber_flows
-    np.testing.assert_allclose(flows, -g * (p0 - sim.params.fluid.tank_pressure), rtol=0.05)
+    leaked = np.zeros((2, 2))
     for _ in range(200):
         sim.step([0.0, 0.0])
-    assert np.all(sim.pressures[:, 0] < p0[:, 0])  # both chambers lose pressure
+        leaked += -g * (sim.pressures - sim.params.fluid.tank_pressure) * 1e-3
+    np.testing.assert_allclose(sim.inflow_volumes, leaked, rtol=1e-9)
+    assert np.all(sim.pressures < p0 - 1e5)
     base = Simulator(params=no_leakage())
     base.reset(np.radians([-30.0, 60.0]))
-    for _ in range(201):
+    for _ in range(200):
         base.step([0.0, 0.0])
-    assert np.abs(base.pressures - p0).max() < 0.1 * np.abs(sim.pressures - p0).max()
+    assert np.abs(base.inflow_volumes).max() == 0.0  # without the effect nothing flows
+
+
+def test_effect_outputs_are_checked():
+    class Wrong(Effect):
+        def force(self, sim):
+            return [1.0, 2.0, 3.0]
+
+    with pytest.raises(ValueError, match=r"Wrong.force must be finite numbers of shape \(2,\) in N"):
+        Simulator(effects=[Wrong()])
+
+    class Bad(Effect):
+        def flow(self, sim):
+            return np.zeros((2, 2)), np.full((2, 2), np.nan)
+
+    sim = Simulator(effects=[Bad()])
+    with pytest.raises(ValueError, match="Bad.flow dq_dp"):
+        sim.step([0.0, 0.0])
+
+
+def test_sensor_delay_must_come_first():
+    class Noise(Effect):
+        def sense(self, sim, readings):
+            return readings
+
+    with pytest.raises(ValueError, match="SensorDelay must come before the sensor effect Noise"):
+        Simulator(effects=[Noise(), SensorDelay(3)])
+    Simulator(effects=[SensorDelay(3), Noise()])
 
 
 def test_chamber_leak_rejects_negative_conductance():

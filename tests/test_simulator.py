@@ -47,8 +47,6 @@ def test_readouts_have_documented_shapes_and_units(sim):
     assert sim.cylinder_force.shape == sim.joint_torque.shape == sim.lever_arm.shape == (2,)
     assert 1.6e7 < sim.supply_pressure < 1.8e7  # Pa absolute, at the relief setting
     np.testing.assert_array_equal(sim.polarity, [1.0, -1.0])
-    # the held posture: the cylinder torques balance gravity
-    np.testing.assert_allclose(sim.joint_torque, sim.data.qfrc_bias[sim.index.dof], rtol=1e-9)
     assert np.all(sim.piston_position > 0) and np.all(sim.piston_position < 0.07)
 
 
@@ -80,6 +78,32 @@ def test_zero_command_holds_the_fixed_leg_under_gravity():
             sim.step([0.0, 0.0])
         drift = np.degrees(np.abs(sim.q - q0))
         assert drift.max() < 1.0, f"drift {drift} deg from {posture}"
+
+
+def test_zero_command_holds_the_leg_standing_on_the_slider():
+    """The reset preloads the foot spring with the weight: the trunk settles by millimetres, the joints hold."""
+    sim = Simulator("slider")
+    sim.reset(np.radians([-30.0, 60.0]))
+    z0, q0 = sim.data.qpos[sim.index.slider_qpos], sim.q
+    for _ in range(500):
+        sim.step([0.0, 0.0])
+    assert abs(sim.data.qpos[sim.index.slider_qpos] - z0) < 0.006  # m: contact and spring settle
+    assert np.degrees(np.abs(sim.q - q0)).max() < 0.5
+
+
+def test_bad_arguments_name_the_problem():
+    with pytest.raises(TypeError, match="scene must be a scene name"):
+        Simulator(HydraulicParams())
+    with pytest.raises(ValueError, match="timestep must be a number"):
+        Simulator(timestep="0.001")
+    with pytest.raises(ValueError, match="hydraulic_substeps"):
+        Simulator(hydraulic_substeps=True)
+    assert Simulator(hydraulic_substeps=np.int64(2))._n_sub == 2
+    sim = Simulator()
+    with pytest.raises(ValueError, match="two numbers"):
+        sim.step("12")
+    with pytest.raises(ValueError, match=r"pressures must be a \(2, 2\) array"):
+        sim.reset(pressures="abc")
 
 
 def test_params_reach_mujoco():

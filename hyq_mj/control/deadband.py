@@ -22,8 +22,8 @@ class InverseDeadband:
     """
 
     def __init__(self, valve: ValveParams, *, width: float = 0.005) -> None:
-        if not 0 < width < 1:
-            raise ValueError(f"width must lie in (0, 1), got {width!r}")
+        if not (isinstance(width, (int, float)) and 0 < width < 1):
+            raise ValueError(f"InverseDeadband width must be a number in (0, 1), got {width!r}")
         self.overlap_pos, self.overlap_neg = valve.overlaps
         self.width = float(width)
 

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
+
+from hyq_mj import _validate
 
 
 @dataclasses.dataclass(frozen=True)
@@ -25,10 +28,10 @@ class PIDGains:
 
     def __post_init__(self) -> None:
         for name in ("kp", "ki", "kd"):
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.shape != (2,) or not np.all(np.isfinite(value)) or np.any(value < 0):
-                raise ValueError(f"PIDGains.{name} must be two finite numbers >= 0 (hip, knee), got {value!r}")
-            object.__setattr__(self, name, tuple(float(v) for v in value))
+            value = _validate.pair(getattr(self, name), f"PIDGains.{name}", "normalised command per rad")
+            if min(value) < 0:
+                raise ValueError(f"PIDGains.{name} must be >= 0 (hip, knee), got {getattr(self, name)!r}")
+            object.__setattr__(self, name, value)
 
 
 class DigitalPID:
@@ -57,10 +60,10 @@ class DigitalPID:
     """
 
     def __init__(self, gains: PIDGains, sample_time: float = 1e-3, *, limit: float | None = 1.0) -> None:
-        if not sample_time > 0:
-            raise ValueError(f"sample_time must be > 0 s, got {sample_time!r}")
-        if limit is not None and not limit > 0:
-            raise ValueError(f"limit must be > 0 or None, got {limit!r}")
+        if not (isinstance(sample_time, (int, float)) and math.isfinite(sample_time) and sample_time > 0):
+            raise ValueError(f"sample_time must be a finite number > 0 s, got {sample_time!r}")
+        if limit is not None and not (isinstance(limit, (int, float)) and math.isfinite(limit) and limit > 0):
+            raise ValueError(f"limit must be a finite number > 0 or None, got {limit!r}")
         if not isinstance(gains, PIDGains):
             raise TypeError(f"gains must be PIDGains, got {type(gains).__name__}")
         self.gains = gains
@@ -97,6 +100,8 @@ class DigitalPID:
     def __call__(self, error: np.ndarray) -> np.ndarray:
         """Output (2,) for the tracking error (2,), rad (reference minus measurement)."""
         e = np.asarray(error, dtype=float)
+        if e.shape != (2,) or not np.all(np.isfinite(e)):
+            raise ValueError(f"the PID error must be two finite numbers (hip, knee) in rad, got {error!r}")
         previous = e if self._previous is None else self._previous
         if self._ramp is not None:
             start, target, samples, done = self._ramp

@@ -23,8 +23,8 @@ class CylinderParams:
       hose_diameter: internal diameter of each valve-to-cylinder hose, m (paper Table 1: 3/16 in).
       hose_length: length of each of those hoses, m (paper Table 1: 0.8).
       dead_volume: oil volume of each chamber at its end of stroke (ports, cushions), m³ (estimate: 1.0e-6).
-      cross_leakage: laminar leakage conductance across the piston, m³/(s·Pa) (estimate: 1.0e-14, i.e. about
-        3 cm³/min at 5 MPa; Boaventura ICRA12 calls it negligible for this cylinder, the paper uncertain).
+      cross_leakage: laminar leakage conductance across the piston, m³/(s·Pa) (estimate: 1.0e-15, i.e. about
+        0.3 cm³/min at 5 MPa; Boaventura ICRA12 calls it negligible for this cylinder, the paper uncertain).
       moving_mass: piston, rod and rod-end mass moving with the stroke, kg (estimate: 0.1; the tendon armature).
     """
 

@@ -15,7 +15,8 @@ class FrictionParams:
 
     The viscous part is the cylinder tendon's damping in MuJoCo (integrated implicitly). The dry part is MuJoCo's
     tendon friction loss, a constraint that truly sticks: a cylinder loaded below the breakaway force does not move.
-    Its level follows a Stribeck curve of the piston speed, set by hyq_mj every step.
+    Its level follows a Stribeck curve of the piston speed, set by hyq_mj every step; MuJoCo builds the constraint at
+    the start of a step, so a level acts 2 ms after the speed it was computed from.
 
     Attributes:
       viscous: N·s/m (paper Table 1: 500).

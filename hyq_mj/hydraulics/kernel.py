@@ -4,8 +4,9 @@ Coupling with MuJoCo (see ``hyq_mj.simulator``): MuJoCo's semi-implicit Euler st
 q_{n+1} under the hydraulic force F_n. This kernel then integrates the hydraulics over the same interval, with the
 piston displacement taken from MuJoCo's own cylinder (tendon) lengths at both ends, so the oil sees exactly the motion
 the mechanics made, and returns F_{n+1} for the next step. In the staggered (leapfrog) reading of semi-implicit Euler
-the force at t_n drives the velocity from t_{n-1/2} to t_{n+1/2}, which is centred: the oil-column stiffness is
-integrated at second order and without the artificial energy gain of a velocity frozen at the start of the step.
+the force at t_n drives the velocity from t_{n-1/2} to t_{n+1/2}, which is centred: the oil-column stiffness gets no
+artificial energy gain from a piston velocity frozen at the start of the step. (The whole scheme still converges at
+first order in the step, measured: implicit damping, friction levels and the valve's kinks are first order.)
 
 Inside the interval, each hydraulic sub-step:
 - advances the spool exactly (zero-order hold of the command; the spool is linear),

@@ -33,8 +33,8 @@ class ValveParams:
       overlap_asymmetry: relative difference between the overlaps of the two spool directions (ICRA10 Fig. 4:
         about 10 %). The positive direction gets ``overlap * (1 + asymmetry/2)``, the negative
         ``overlap * (1 - asymmetry/2)``.
-      leakage_flow: internal leakage P->T of the centred valve, m³/s, at ``leakage_pressure`` (THESIS Table 4.7:
-        at most 25 cm³/min = 4.17e-7 m³/s at 21 MPa; the bound is used).
+      leakage_flow: internal leakage P->T of the centred valve, m³/s, at ``leakage_pressure`` (estimate: 5 cm³/min,
+        a fifth of THESIS Table 4.7's bound of 25 cm³/min at 21 MPa; see the model README).
       leakage_pressure: the pressure difference in Pa at which ``leakage_flow`` is rated (THESIS Table 4.7: 2.1e7).
       transition_pressure: pressure drop in Pa below which the orifice law turns from turbulent (square root) to
         laminar (linear), keeping the flow derivative finite at zero pressure drop (estimate: 5.0e4).
@@ -59,6 +59,11 @@ class ValveParams:
         _validate.positive(self, "spool_damping", "(damping ratio)")
         _validate.in_range(self, "overlap", 0.0, 0.9, "(fraction of spool travel)")
         _validate.in_range(self, "overlap_asymmetry", 0.0, 1.0, "(relative)")
+        if self.overlap * (1.0 + 0.5 * self.overlap_asymmetry) >= 1.0:
+            raise ValueError(
+                f"ValveParams.overlap ({self.overlap!r}) with ValveParams.overlap_asymmetry "
+                f"({self.overlap_asymmetry!r}) puts the positive overlap at or beyond the full spool travel"
+            )
         _validate.non_negative(self, "leakage_flow", "m³/s")
         _validate.positive(self, "leakage_pressure", "Pa")
         _validate.positive(self, "transition_pressure", "Pa")

@@ -28,7 +28,7 @@
         <joint range="20 140"/>
       </default>
       <default class="foot_spring">
-        <joint type="slide" axis="0 0 1" range="-0.015 0.005" stiffness="12000" damping="10"/>
+        <joint type="slide" axis="0 0 1" range="-0.005 0.015" stiffness="12000" damping="10"/>
       </default>
       <default class="cylinder">
         <tendon width="0.008" rgba="0.25 0.45 0.85 1" damping="500" armature="0.1" frictionloss="75"
