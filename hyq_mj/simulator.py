@@ -234,10 +234,11 @@ class Simulator:
         """Advance 1 ms with valve commands ``u = (hip, knee)`` in [-1, 1] (beyond saturates)."""
         try:
             u0, u1 = u.tolist() if type(u) is np.ndarray else u
-            if isinstance(u0, (str, bytes)) or isinstance(u1, (str, bytes)):
-                raise TypeError
-            u0 = float(u0)
-            u1 = float(u1)
+            if type(u0) is not float or type(u1) is not float:  # the common case (floats) skips the checks
+                if isinstance(u0, (str, bytes)) or isinstance(u1, (str, bytes)):
+                    raise TypeError
+                u0 = float(u0)
+                u1 = float(u1)
         except (TypeError, ValueError, AttributeError) as error:
             raise ValueError(f"u must be two numbers (hip, knee), got {u!r}") from error
         if not (math.isfinite(u0) and math.isfinite(u1)):
@@ -293,8 +294,7 @@ class Simulator:
     @property
     def pressures(self) -> np.ndarray:
         """(2, 2) chamber pressures [joint, A/B], Pa absolute; A is the piston side."""
-        s = self._state[0]
-        return np.array([[s[L.PA], s[L.PB]], [s[L.JOINT_STATE + L.PA], s[L.JOINT_STATE + L.PB]]])
+        return self._chamber_field(L.PA, L.PB)
 
     @property
     def supply_pressure(self) -> float:
@@ -358,16 +358,12 @@ class Simulator:
     @property
     def chamber_flows(self) -> np.ndarray:
         """(2, 2) mean net inflows into the chambers over the last step [joint, A/B], m³/s."""
-        s = self._state[0]
-        o = L.JOINT_STATE
-        return np.array([[s[L.FLOW_A], s[L.FLOW_B]], [s[o + L.FLOW_A], s[o + L.FLOW_B]]])
+        return self._chamber_field(L.FLOW_A, L.FLOW_B)
 
     @property
     def inflow_volumes(self) -> np.ndarray:
         """(2, 2) cumulative net inflow volumes into the chambers since reset [joint, A/B], m³."""
-        s = self._state[0]
-        o = L.JOINT_STATE
-        return np.array([[s[L.VOLUME_A], s[L.VOLUME_B]], [s[o + L.VOLUME_A], s[o + L.VOLUME_B]]])
+        return self._chamber_field(L.VOLUME_A, L.VOLUME_B)
 
     @property
     def supply_flows(self) -> np.ndarray:
@@ -392,6 +388,9 @@ class Simulator:
             if not isinstance(r, Readings):
                 raise ValueError(f"{type(effect).__name__}.sense must return Readings, got {type(r).__name__}")
         return r
+
+    def _chamber_field(self, a: int, b: int) -> np.ndarray:
+        return self._state[0, [[a, b], [L.JOINT_STATE + a, L.JOINT_STATE + b]]]
 
     def _joint_field(self, field: int) -> np.ndarray:
         s = self._state[0]

@@ -6,6 +6,7 @@ import dataclasses
 import math
 
 from hyq_mj import _validate
+from hyq_mj._jit import jit
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,12 +66,25 @@ class CylinderParams:
 
     def chamber_volumes(self, x: float) -> tuple[float, float]:
         """(V_A, V_B) in m³ at piston position ``x`` (m, 0 = retracted), hoses and dead volumes included."""
-        base = self.hose_volume + self.dead_volume
-        return base + self.piston_area * x, base + self.ring_area * (self.stroke - x)
+        return chamber_volumes(
+            self.hose_volume + self.dead_volume, self.piston_area, self.ring_area, self.stroke, x
+        )
 
     def force(self, p_a: float, p_b: float, p_ambient: float) -> float:
-        """Hydraulic force of eq. 12, N, positive extending, from absolute pressures in Pa.
+        """Hydraulic force of eq. 12, N, positive extending, from absolute pressures in Pa (see ``force``)."""
+        return force(p_a, p_b, p_ambient, self.piston_area, self.ring_area)
 
-        ``(p_a - p_ambient) · A_1 - (p_b - p_ambient) · A_2``: the ambient pressure acts on the rod's cross-section.
-        """
-        return (p_a - p_ambient) * self.piston_area - (p_b - p_ambient) * self.ring_area
+
+@jit
+def chamber_volumes(v0: float, a1: float, a2: float, stroke: float, x: float) -> tuple[float, float]:
+    """(V_A, V_B), m³: ``v0`` (hose and dead volume, m³) plus the swept volumes at piston position ``x`` (m)."""
+    return v0 + a1 * x, v0 + a2 * (stroke - x)
+
+
+@jit
+def force(p_a: float, p_b: float, p_ambient: float, a1: float, a2: float) -> float:
+    """Hydraulic force of eq. 12, N, positive extending: ``(p_a - p_amb) A_1 - (p_b - p_amb) A_2``.
+
+    Pressures are absolute, Pa; the ambient pressure acts on the rod's cross-section A_1 - A_2.
+    """
+    return (p_a - p_ambient) * a1 - (p_b - p_ambient) * a2

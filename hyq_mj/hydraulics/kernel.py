@@ -27,6 +27,7 @@ import numpy as np
 
 from hyq_mj._jit import jit
 from hyq_mj.hydraulics import layout as L
+from hyq_mj.hydraulics.cylinder import chamber_volumes, force
 from hyq_mj.hydraulics.friction import dry_friction_level
 from hyq_mj.hydraulics.supply import relief_flow
 from hyq_mj.hydraulics.valve import openings, orifice_flow
@@ -95,8 +96,9 @@ def hydraulic_step(
                 a_pos, a_neg = openings(0.5 * (z0 + z1), p[q + L.OV_POS], p[q + L.OV_NEG])
                 a1 = p[q + L.AREA_A]
                 a2 = p[q + L.AREA_B]
-                c_a = beta / (p[q + L.V0] + a1 * x_mid)
-                c_b = beta / (p[q + L.V0] + a2 * (p[q + L.STROKE] - x_mid))
+                v_a, v_b = chamber_volumes(p[q + L.V0], a1, a2, p[q + L.STROKE], x_mid)
+                c_a = beta / v_a
+                c_b = beta / v_b
                 # metering edges: turbulent orifice plus laminar leakage
                 pa = s[o + L.PA]
                 pb = s[o + L.PB]
@@ -177,9 +179,9 @@ def hydraulic_step(
             s[o + L.SUPPLY_FLOW] = acc[j, 2] * inv
             s[o + L.LENGTH] = length[i, j]
             s[o + L.VELOCITY] = v
-            force = (s[o + L.PA] - p_t) * p[q + L.AREA_A] - (s[o + L.PB] - p_t) * p[q + L.AREA_B]
-            s[o + L.FORCE] = force
-            force_out[i, j] = force
+            f = force(s[o + L.PA], s[o + L.PB], p_t, p[q + L.AREA_A], p[q + L.AREA_B])
+            s[o + L.FORCE] = f
+            force_out[i, j] = f
             friction_out[i, j] = dry_friction_level(
                 abs(v), p[q + L.F_COULOMB], p[q + L.F_STATIC], p[q + L.V_STRIBECK]
             )
