@@ -37,6 +37,9 @@ class Simulator:
       timestep: the MuJoCo step in s; 1 ms by default, a whole fraction of 1 ms for a finer reference.
       hydraulic_substeps: hydraulic integration steps per MuJoCo step.
       effects: model extensions (``hyq_mj.effects``), bound in order.
+      mujoco_objects: an ``(MjModel, MjData)`` pair compiled from the scene's XML by the caller (a dm_control
+        ``Physics``, say) to integrate the hydraulics on, instead of loading the scene; the simulator then writes its
+        parameters into that model and drives that data.
     """
 
     def __init__(
@@ -47,6 +50,7 @@ class Simulator:
         timestep: float = CONTROL_TIMESTEP,
         hydraulic_substeps: int = 1,
         effects: Iterable[Effect] = (),
+        mujoco_objects: tuple[mujoco.MjModel, mujoco.MjData] | None = None,
     ) -> None:
         if not isinstance(scene, str):
             raise TypeError(f"scene must be a scene name ({', '.join(leg_model.SCENES)}), got {type(scene).__name__}"
@@ -62,9 +66,13 @@ class Simulator:
         hydraulic_substeps = _validate.whole(hydraulic_substeps, "hydraulic_substeps", 1)
         self.scene = scene
         self.params = params
-        self.model, self.index = leg_model.load(scene)
+        if mujoco_objects is None:
+            self.model, self.index = leg_model.load(scene)
+            self.data = mujoco.MjData(self.model)
+        else:
+            self.model, self.data = mujoco_objects
+            self.index = leg_model.LegIndex.of(self.model)
         self.model.opt.timestep = timestep
-        self.data = mujoco.MjData(self.model)
         self._check_model()
         self._apply_params()
         self._n_physics = int(round(ratio))
