@@ -45,6 +45,7 @@ class LegIndex:
       actuator: ids of the hip and knee cylinder motors (ctrl = force, N).
       foot_site: id of the foot site.
       foot_geom: id of the foot geom.
+      foot_body: id of the foot body.
       slider_qpos: qpos address of the slider joint, or -1 on the fixed scene.
       foot_spring: id of the foot's spring (slide) joint.
       joint_range: (2, 2) joint limits in rad.
@@ -58,6 +59,7 @@ class LegIndex:
     actuator: np.ndarray
     foot_site: int
     foot_geom: int
+    foot_body: int
     slider_qpos: int
     foot_spring: int
     joint_range: np.ndarray
@@ -85,6 +87,7 @@ class LegIndex:
             actuator=np.array([ident(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in CYLINDERS]),
             foot_site=ident(mujoco.mjtObj.mjOBJ_SITE, "foot"),
             foot_geom=ident(mujoco.mjtObj.mjOBJ_GEOM, "foot"),
+            foot_body=ident(mujoco.mjtObj.mjOBJ_BODY, "foot"),
             slider_qpos=int(model.jnt_qposadr[slider]) if slider >= 0 else -1,
             foot_spring=ident(mujoco.mjtObj.mjOBJ_JOINT, "foot_spring"),
             joint_range=model.jnt_range[joints].copy(),

@@ -1,0 +1,67 @@
+"""Batched rollouts against single simulators, with per-simulation parameters."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from hyq_mj import FluidParams, FrictionParams, HydraulicParams, Simulator
+from hyq_mj.batch import BatchSimulator
+from hyq_mj.effects import Payload
+
+
+def _variants() -> tuple[list[HydraulicParams], np.ndarray]:
+    base = HydraulicParams()
+    params = [
+        base,
+        dataclasses.replace(base, fluid=FluidParams(bulk_modulus=1.0e9)),
+        dataclasses.replace(base, friction=FrictionParams(viscous=900.0, coulomb=30.0, static=60.0)),
+        dataclasses.replace(base, cylinder=dataclasses.replace(base.cylinder, moving_mass=0.3)),
+    ]
+    return params, np.array([0.0, 0.5, 0.0, 1.5])
+
+
+@pytest.mark.parametrize("scene", ["fixed", "slider"])
+def test_batch_equals_single_runs_with_their_parameters(scene):
+    params, payload = _variants()
+    n = len(params)
+    q0 = np.radians([[-30.0, 60.0], [-20.0, 70.0], [-40.0, 50.0], [-30.0, 80.0]])
+    batch = BatchSimulator(scene, n, params=params, payload=payload, nthread=2)
+    batch.reset(q0)
+    singles = [Simulator(scene, p, effects=[Payload(m)] if m else ()) for p, m in zip(params, payload)]
+    for sim, q in zip(singles, q0):
+        sim.reset(q)
+    rng = np.random.default_rng(11)
+    for k in range(600):
+        u = rng.uniform(-0.6, 0.6, (n, 2)) if k % 20 == 0 else u
+        batch.step(u)
+        for i, sim in enumerate(singles):
+            sim.step(u[i])
+    for i, sim in enumerate(singles):
+        np.testing.assert_allclose(batch.q[i], sim.q, atol=1e-12, rtol=0)
+        np.testing.assert_allclose(batch.dq[i], sim.dq, atol=1e-12, rtol=0)
+        np.testing.assert_allclose(batch.pressures[i], sim.pressures, atol=1e-12 * 1e7, rtol=0)  # Pa: 1e-12 relative
+        np.testing.assert_allclose(batch.supply_pressure[i], sim.supply_pressure, atol=1e-5, rtol=0)
+    # the parameters made a difference
+    assert np.ptp(batch.q[:, 0]) > 1e-3
+
+
+def test_one_command_for_all_and_bad_commands():
+    batch = BatchSimulator(nsim=3, nthread=1)
+    batch.step([0.5, -0.5])
+    assert np.ptp(batch.q, axis=0).max() == 0.0  # identical simulations, identical commands
+    with pytest.raises(ValueError, match="finite valve commands"):
+        batch.step(np.full((3, 2), np.nan))
+    with pytest.raises(ValueError, match=r"shape \(2,\) or \(3, 2\)"):
+        batch.step(np.zeros((2, 2)))
+
+
+def test_bad_batch_arguments():
+    with pytest.raises(ValueError, match="nsim"):
+        BatchSimulator(nsim=0)
+    with pytest.raises(ValueError, match="sequence of nsim = 2"):
+        BatchSimulator(nsim=2, params=[HydraulicParams()])
+    with pytest.raises(ValueError, match="payload"):
+        BatchSimulator(nsim=2, payload=[-1.0, 0.0])
