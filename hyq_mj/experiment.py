@@ -33,6 +33,8 @@ class Run:
       command: (T, 2) valve commands applied during the step that ended at ``time``, normalised (× 10 V).
       pressures: (T, 2, 2) chamber pressures [joint, A/B], Pa absolute.
       supply_pressure: (T,) Pa absolute.
+      qpos: (T, nq) the whole MuJoCo position (for replaying and rendering).
+      force: (T, 2) hydraulic force of each cylinder, N, positive extending.
       workspace: (T, 2) workspace of each joint (0 = PID 1 ... 2 = PID 3), or None without scheduling.
       period: the length of the window the metrics cover (the last period of the run), s.
       metrics: per joint, the criteria over that window.
@@ -46,6 +48,8 @@ class Run:
     command: np.ndarray
     pressures: np.ndarray
     supply_pressure: np.ndarray
+    qpos: np.ndarray
+    force: np.ndarray
     workspace: np.ndarray | None
     period: float
     metrics: dict[str, Criteria]
@@ -77,6 +81,7 @@ def closed_loop(
     scheduler = controller.scheduler
     q, u = np.empty((n, 2)), np.empty((n, 2))
     p, ps = np.empty((n, 2, 2)), np.empty(n)
+    qpos, force = np.empty((n, sim.model.nq)), np.empty((n, 2))
     ws = np.empty((n, 2), dtype=int) if scheduler is not None else None
     start = n - int(round(window / CONTROL_TIMESTEP))
     counted = np.zeros((2, 2), dtype=int)
@@ -86,6 +91,7 @@ def closed_loop(
         u[k] = controller(refs[k], sim.q)
         sim.step(u[k])
         q[k], p[k], ps[k] = sim.q, sim.pressures, sim.supply_pressure
+        qpos[k], force[k] = sim.data.qpos, sim.hydraulic_force
         if ws is not None:
             ws[k] = scheduler.current
         if progress is not None and (k + 1) % 100 == 0:
@@ -93,7 +99,7 @@ def closed_loop(
     e = refs[1:] - q
     metrics = {joint: criteria(time[start:], e[start:, j]) for j, joint in enumerate(JOINTS)}
     switches = scheduler.switches - counted if scheduler is not None else np.zeros((2, 2), dtype=int)
-    return Run(name, time, refs[1:], q, u, p, ps, ws, window, metrics, switches)
+    return Run(name, time, refs[1:], q, u, p, ps, qpos, force, ws, window, metrics, switches)
 
 
 def walking(

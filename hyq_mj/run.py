@@ -16,7 +16,7 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from hyq_mj import figures, outputs
+from hyq_mj import figures, outputs, render
 from hyq_mj.control.paper import TABLE_3
 from hyq_mj.control.scheduling import Workspaces
 from hyq_mj.conventions import paper_from_model
@@ -48,6 +48,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--gains", metavar="FILE.json",
                    help='gains of your own, in V/rad, V/(rad·s), V·s/rad as applied: {"pid": {"kp": [hip, knee], '
                         '"ki": [..], "kd": [..]}, "gain_scheduled": [three such, PID 1 to PID 3]}')
+    p.add_argument("--video", metavar="FILE", help="also render the last run (gain scheduling if it ran) to a new "
+                   "FILE.mp4 (H.264) or FILE.gif, headless through EGL when there is no display")
+    p.add_argument("--fps", type=int, choices=(30, 60), default=30, help="video frame rate (default 30)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -74,8 +77,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         custom = outputs.read_gains(args.gains) if args.gains else {}
+        video = render.check_video_path(args.video) if args.video else None
         out = outputs.new_run_dir(args.out)
-    except outputs.OutputError as error:
+    except ValueError as error:  # OutputError included
         print(f"error: {error}", file=sys.stderr)
         return 2
     gait = CycloidGait()
@@ -118,6 +122,11 @@ def main(argv: list[str] | None = None) -> int:
     print("valve direction reversals per cycle: " + "; ".join(
         f"{LABELS[n]}: hip {r['hip']}, knee {r['knee']}" for n, r in doc["valve_reversals_per_cycle"].items()))
     print(f"wrote {out}/ (metrics.json, CSV time series, figures) in {wall:.1f} s of simulation")
+    if video is not None:
+        last = runs[wanted[-1]]
+        frames = render.frames_of(args.scene, last.time, last.qpos, last.force, fps=args.fps)
+        written = render.write_video(frames, video, args.fps)
+        print(f"wrote {written} ({LABELS[last.controller]}, {args.fps} fps, cylinders coloured by force)")
     return 0
 
 

@@ -5,13 +5,9 @@
 
 from __future__ import annotations
 
-from hyq_mj._gl import choose_backend
+from dm_control.rl import control
 
-choose_backend()  # before dm_control is imported: EGL when there is no display
-
-from dm_control.rl import control  # noqa: E402
-
-from hyq_mj.suite import hyq_leg  # noqa: E402
+from hyq_mj.suite import hyq_leg
 
 _DOMAINS = {"hyq_leg": hyq_leg}
 ALL_TASKS = tuple((name, task) for name, module in _DOMAINS.items() for task in module.SUITE)

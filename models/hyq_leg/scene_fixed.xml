@@ -4,6 +4,7 @@
   <statistic center="0 0 0.7" extent="0.8"/>
   <visual>
     <global azimuth="90" elevation="-10"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
   </visual>
   <asset>
     <model name="leg" file="leg.xml"/>

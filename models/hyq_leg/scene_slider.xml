@@ -7,6 +7,7 @@
   <statistic center="0 0 0.5" extent="0.9"/>
   <visual>
     <global azimuth="90" elevation="-10"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.5 0.5 0.5"/>
   </visual>
   <asset>
     <model name="leg" file="leg.xml"/>
