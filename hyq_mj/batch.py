@@ -16,6 +16,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from hyq_mj import _validate
 from hyq_mj import model as leg_model
 from hyq_mj._jit import jit
 from hyq_mj.effects.payload import add_payload
@@ -88,6 +89,8 @@ class BatchSimulator:
         armature = np.array([p.cylinder.moving_mass for p in params])
         self._base.tendon_damping[t] = damping[0]
         self._base.tendon_armature[t] = armature[0]
+        if nthread is not None:
+            nthread = _validate.whole(nthread, "nthread", 1)
         kwargs = {} if nthread is None else {"nthread": nthread}
         self.batch = mujoco.batch.Batch(self._base, nsim=nsim, **kwargs)
         if np.ptp(damping) > 0:
@@ -113,8 +116,14 @@ class BatchSimulator:
 
     def reset(self, q: np.ndarray | None = None, dq: np.ndarray | None = None) -> None:
         """Every simulation at rest (or ``dq``) at ``q`` (rad, (2,) for all or (nsim, 2)), as ``Simulator.reset``."""
-        qs = None if q is None else np.broadcast_to(np.asarray(q, dtype=float), (self.nsim, 2))
-        dqs = None if dq is None else np.broadcast_to(np.asarray(dq, dtype=float), (self.nsim, 2))
+        qs = None if q is None else self._rows(q, "q", "rad")
+        dqs = None if dq is None else self._rows(dq, "dq", "rad/s")
+        if qs is not None:
+            lo, hi = self.index.joint_range[:, 0], self.index.joint_range[:, 1]
+            bad = np.flatnonzero(np.any((qs < lo) | (qs > hi), axis=1))
+            if bad.size:
+                raise ValueError(f"q of simulation {bad[0]} ({np.degrees(qs[bad[0]]).round(1)} deg) is outside the "
+                                 f"joint ranges {np.degrees(self.index.joint_range).round(0).tolist()} deg")
         self.batch.reset()
         warmstart = self.batch.bind("qacc_warmstart")
         for i in range(self.nsim):
@@ -131,6 +140,13 @@ class BatchSimulator:
         # MuJoCo builds the friction constraint one step after the level is set, and the single simulator's level
         # acts one step later again (see hyq_mj.hydraulics.friction): keep one step of levels in hand.
         self._pending_friction[:] = self._frictionloss
+
+    def _rows(self, value: np.ndarray, name: str, unit: str) -> np.ndarray:
+        array = np.asarray(value, dtype=float)
+        if array.shape not in ((2,), (self.nsim, 2)) or not np.all(np.isfinite(array)):
+            raise ValueError(f"{name} must be finite, of shape (2,) or ({self.nsim}, 2), in {unit}; got shape "
+                             f"{array.shape}")
+        return np.broadcast_to(array, (self.nsim, 2))
 
     def step(self, u: np.ndarray) -> None:
         """Advance every simulation 1 ms with valve commands ``u``, (nsim, 2) or (2,) for all; beyond ±1 saturates."""

@@ -73,10 +73,13 @@ def closed_loop(
 ) -> Run:
     """Track ``reference(t) -> (..., 2)`` rad for ``duration`` s from rest on its start; metrics over the last
     ``window`` s. ``progress(n)`` is called with the number of steps done, every 100 steps."""
+    if not (np.isfinite(duration) and duration > 0 and np.isfinite(window) and 0 < window <= duration + 1e-12):
+        raise ValueError(f"need 0 < window <= duration (s), got window {window!r} and duration {duration!r}")
     n = int(round(duration / CONTROL_TIMESTEP))
     time = (np.arange(n) + 1) * CONTROL_TIMESTEP
     refs = reference(np.concatenate([[0.0], time]))
     sim.reset(refs[0])
+    q0 = sim.q
     controller.reset(refs[0])
     scheduler = controller.scheduler
     q, u = np.empty((n, 2)), np.empty((n, 2))
@@ -96,8 +99,10 @@ def closed_loop(
             ws[k] = scheduler.current
         if progress is not None and (k + 1) % 100 == 0:
             progress(100)
-    e = refs[1:] - q
-    metrics = {joint: criteria(time[start:], e[start:, j]) for j, joint in enumerate(JOINTS)}
+    # the window covers one period exactly: from the sample at its start (the initial state when it is the whole run)
+    t_all = np.concatenate([[0.0], time])
+    e_all = np.concatenate([refs[:1] - q0, refs[1:] - q])
+    metrics = {joint: criteria(t_all[start:], e_all[start:, j]) for j, joint in enumerate(JOINTS)}
     switches = scheduler.switches - counted if scheduler is not None else np.zeros((2, 2), dtype=int)
     return Run(name, time, refs[1:], q, u, p, ps, qpos, force, ws, window, metrics, switches)
 

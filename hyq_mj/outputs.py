@@ -30,9 +30,13 @@ def new_run_dir(out: str | None, *, root: pathlib.Path = pathlib.Path("runs")) -
     """
     if out is not None:
         path = pathlib.Path(out)
-        if path.exists() and (not path.is_dir() or any(path.iterdir())):
-            raise OutputError(f"--out {path}: exists and is not an empty folder; nothing is overwritten, choose another")
-        path.mkdir(parents=True, exist_ok=True)
+        try:
+            if path.exists() and (not path.is_dir() or any(path.iterdir())):
+                raise OutputError(f"--out {path}: exists and is not an empty folder; nothing is overwritten, choose "
+                                  "another")
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise OutputError(f"--out {path}: cannot create the folder ({error.strerror})") from None
         return path
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
     for suffix in [""] + [f"-{i}" for i in range(1, 1000)]:
@@ -42,6 +46,8 @@ def new_run_dir(out: str | None, *, root: pathlib.Path = pathlib.Path("runs")) -
             return path
         except FileExistsError:
             continue
+        except OSError as error:
+            raise OutputError(f"cannot create the run folder {path} ({error.strerror})") from None
     raise OutputError(f"could not find a free folder name under {root}")
 
 
@@ -93,13 +99,18 @@ def read_gains(path: str) -> dict[str, object]:
     V·s/rad on the ±10 V valve input, applied as given (no scale factors). Returns normalised ``PIDGains``."""
     file = pathlib.Path(path)
     try:
-        data = json.loads(file.read_text())
+        data = json.loads(file.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise OutputError(f"--gains {file}: no such file") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise OutputError(f"--gains {file}: cannot be read as a text file ({error})") from None
     except json.JSONDecodeError as error:
         raise OutputError(f"--gains {file}: not valid JSON ({error})") from None
     if not isinstance(data, dict) or not ({"pid", "gain_scheduled"} & set(data)):
         raise OutputError(f"--gains {file}: expected an object with 'pid' and/or 'gain_scheduled'")
+    unknown = set(data) - {"pid", "gain_scheduled", "units"}
+    if unknown:
+        raise OutputError(f"--gains {file}: unknown keys {sorted(unknown)} (known: pid, gain_scheduled, units)")
     out: dict[str, object] = {}
     if "pid" in data:
         out["pid"] = _gains(data["pid"], f"{file}: pid")
@@ -117,5 +128,6 @@ def _gains(entry: object, where: str) -> PIDGains:
     try:
         volts = PIDGains(kp=entry["kp"], ki=entry["ki"], kd=entry["kd"])
     except (ValueError, TypeError) as error:
-        raise OutputError(f"--gains {where}: {error}") from None
+        message = str(error).replace("normalised command per rad", "V/rad, V/(rad·s), V·s/rad")
+        raise OutputError(f"--gains {where}: {message}") from None
     return normalised(volts)

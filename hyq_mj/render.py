@@ -93,6 +93,8 @@ def write_video(frames: Iterable[np.ndarray], path: str | pathlib.Path, fps: int
         except ImportError:
             path = check_video_path(path.with_suffix(".gif"))
     if path.suffix.lower() == ".gif":
+        if fps != 30:
+            raise ValueError(f"video file {path}: a GIF holds frame delays in 10 ms units; use 30 fps, or MP4 for 60")
         images = [Image.fromarray(f) for f in frames]
         if not images:
             raise ValueError("no frames to write")
@@ -134,9 +136,10 @@ class VideoRecorder:
     """
 
     def __init__(self, sim: Simulator, *, fps: int = 30) -> None:
-        if fps not in (30, 60):
-            raise ValueError(f"fps must be 30 or 60, got {fps!r}")
+        if not (isinstance(fps, int) and fps in (30, 60)):
+            raise ValueError(f"fps must be 30 or 60 (a whole number), got {fps!r}")
         self.sim, self.fps = sim, fps
+        self._resets = sim.resets
         self._times: list[float] = []
         self._qpos: list[np.ndarray] = []
         self._forces: list[np.ndarray] = []
@@ -144,6 +147,8 @@ class VideoRecorder:
     def capture(self) -> None:
         """Keep the current state if a frame is due: the first capture, then every 1/fps s of simulated time."""
         t = self.sim.time
+        if self.sim.resets != self._resets:
+            raise ValueError("the simulator was reset after this recorder was made: start a new VideoRecorder")
         if self._times and t < self._times[0] + len(self._times) / self.fps - 0.5 * CONTROL_TIMESTEP:
             return
         self._times.append(t)

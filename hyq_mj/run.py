@@ -121,7 +121,9 @@ def main(argv: list[str] | None = None) -> int:
             f"{joint} " + ", ".join(f"{count} at {border}" for border, count in s[joint].items()) for joint in JOINTS))
     print("valve direction reversals per cycle: " + "; ".join(
         f"{LABELS[n]}: hip {r['hip']}, knee {r['knee']}" for n, r in doc["valve_reversals_per_cycle"].items()))
-    print(f"wrote {out}/ (metrics.json, CSV time series, figures) in {wall:.1f} s of simulation")
+    if args.cycles == 1:
+        print("note: with --cycles 1 the metrics include the start-up transient; the paper's figures use a later period")
+    print(f"wrote {out}/ (metrics.json, CSV time series, figures); the simulations took {wall:.1f} s")
     if video is not None:
         last = runs[wanted[-1]]
         frames = render.frames_of(args.scene, last.time, last.qpos, last.force, fps=args.fps)

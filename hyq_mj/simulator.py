@@ -108,6 +108,7 @@ class Simulator:
             self._h, self._n_sub, self._ctrl, self._frictionloss,
         )
         self._plain = self._n_physics == 1 and not self.effects  # the common case takes the shortest path
+        self.resets = -1  # how many times reset() ran after construction (the first runs below)
         self.reset()
 
     # ----------------------------------------------------------------------------------------------------------
@@ -148,6 +149,9 @@ class Simulator:
           pressures: (2, 2) chamber pressures [joint, A/B], Pa absolute.
         """
         m, d, idx = self.model, self.data, self.index
+        self.resets += 1
+        # the dry-friction level of a cylinder at rest: set before any forward pass builds the constraints from it
+        self._frictionloss[0] = self.params.friction.static
         mujoco.mj_resetDataKeyframe(m, d, 0)
         if q is not None:
             q = _vector(q, "q", "rad")
@@ -188,7 +192,6 @@ class Simulator:
             s[o + L.LENGTH] = d.ten_length[idx.tendon[j]]
             s[o + L.FORCE] = self.params.cylinder.force(*pressures[j], fluid.tank_pressure)
             self._ctrl[0, j] = s[o + L.FORCE]
-        self._frictionloss[0] = self.params.friction.static
         self._command[:] = 0.0
         # mj_forward above left the kinematics of this state in data, as mj_step1 would: step() starts at step2.
         for effect in self.effects:

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from hyq_mj import _validate
+from hyq_mj.geometry import JOINT_RANGE
 
 FEMUR = 0.3  # m, paper §2.1
 TIBIA = 0.3  # m, paper §2.1
@@ -17,28 +18,29 @@ TIBIA = 0.3  # m, paper §2.1
 class CycloidGait:
     """Foot trajectory of a slowly walking leg (Sakakibara et al. 1990), in the hip frame (x forward, z up), SI units.
 
-    The cycle starts at lift-off: the swing lasts ``(1 - duty_factor) · period``, the foot travels forward along a
-    cycloid (zero velocity and acceleration at both ends) and rises by ``lift``; in stance it moves back in a straight
-    line at constant body speed, ``height`` below the hip.
+    The cycle starts at lift-off: the swing lasts ``(1 - duty_factor) · period``; the foot travels over the ground
+    along a cycloid, at rest there at lift-off and touch-down (zero velocity and acceleration), and rises by ``lift``;
+    in stance it moves back in the hip frame in a straight line at the body speed, ``height`` below the hip. In the
+    hip frame the swing thus starts and ends at the stance speed: the reference has no corner.
 
-    The defaults reproduce the joint ranges of the paper's Fig. 5 (hip 31.6-98.8°, knee 38.7-88.7° in the paper's
-    convention, a 2 s cycle): a fit of stride and height with the lift and duty factor of the datasheet. They are an
-    estimate read from the figure's ranges; the datasheet's rougher guess is a 0.45 m stride.
+    The defaults reproduce the joint ranges of the paper's Fig. 5 (hip 30.6-99.0°, knee 39.1-87.6° in the paper's
+    convention, a 2 s cycle) with the datasheet's stride, lift and duty factor; the stance height is fitted to the
+    ranges (an estimate).
 
     Attributes:
-      stride: S, m (fit: 0.534).
+      stride: S, the foot's travel in the hip frame, m (datasheet: about 0.45).
       lift: H, m (datasheet: 0.07).
       period: T, s (paper Fig. 5: 2.0).
       duty_factor: stance fraction of the cycle (datasheet: 0.5).
-      height: stance depth of the foot below the hip, m (fit: 0.499).
-      offset: x of the middle of the stride, m (fit: 0.0).
+      height: stance depth of the foot below the hip, m (fit to Fig. 5's ranges: 0.503).
+      offset: x of the middle of the stride, m (0: centred under the hip).
     """
 
-    stride: float = 0.534
+    stride: float = 0.45
     lift: float = 0.07
     period: float = 2.0
     duty_factor: float = 0.5
-    height: float = 0.499
+    height: float = 0.503
     offset: float = 0.0
 
     def __post_init__(self) -> None:
@@ -55,6 +57,14 @@ class CycloidGait:
                 f"CycloidGait out of reach: the stride ends lie {reach:.3f} m from the hip (leg length "
                 f"{FEMUR + TIBIA} m) or the lifted foot comes within 5 cm of the hip"
             )
+        q = self.joint_angles(np.linspace(0.0, self.period, 401))
+        lo, hi = JOINT_RANGE[:, 0], JOINT_RANGE[:, 1]
+        if np.any(q < lo) or np.any(q > hi):
+            raise ValueError(
+                f"CycloidGait leaves the joint ranges: hip {np.degrees(q[:, 0].min()):.0f}..{np.degrees(q[:, 0].max()):.0f}°, "
+                f"knee {np.degrees(q[:, 1].min()):.0f}..{np.degrees(q[:, 1].max()):.0f}° against "
+                f"{np.degrees(JOINT_RANGE).round(0).tolist()}° (model convention)"
+            )
 
     def foot(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Foot position (x, z), m, at times ``t`` in s (any shape; periodic)."""
@@ -63,7 +73,10 @@ class CycloidGait:
         swing = t < t_swing
         phase = np.where(swing, t / t_swing, (t - t_swing) / (self.period - t_swing))
         back, s = self.offset - 0.5 * self.stride, self.stride
-        x_swing = back + s * (phase - np.sin(2 * np.pi * phase) / (2 * np.pi))
+        # the cycloid is the foot's path over the ground (at rest there at lift-off and touch-down); the hip moves on
+        # at the stance speed meanwhile, so in the hip frame the swing ends meet the stance line without a corner
+        carried = s / (self.duty_factor * self.period) * t_swing  # m the hip travels during the swing
+        x_swing = back + (s + carried) * (phase - np.sin(2 * np.pi * phase) / (2 * np.pi)) - carried * phase
         rise = np.where(
             phase < 0.5,
             phase - np.sin(4 * np.pi * phase) / (4 * np.pi),

@@ -48,6 +48,27 @@ def test_batch_equals_single_runs_with_their_parameters(scene):
     assert np.ptp(batch.q[:, 0]) > 1e-3
 
 
+def test_batch_equals_single_runs_after_a_second_reset_with_velocities():
+    params, payload = _variants()
+    batch = BatchSimulator("slider", 4, params=params, payload=payload, nthread=1)
+    singles = [Simulator("slider", p, effects=[Payload(m)] if m else ()) for p, m in zip(params, payload)]
+    for _ in range(300):  # a first episode, so that the second starts from a used state
+        batch.step([0.4, -0.4])
+        for sim in singles:
+            sim.step([0.4, -0.4])
+    q0, dq0 = np.radians([-25.0, 65.0]), np.array([0.3, -0.2])
+    batch.reset(q0, dq0)
+    for sim in singles:
+        sim.reset(q0, dq0)
+    for _ in range(400):
+        batch.step([0.3, 0.2])  # one command broadcast to all
+        for sim in singles:
+            sim.step([0.3, 0.2])
+    for i, sim in enumerate(singles):
+        np.testing.assert_allclose(batch.q[i], sim.q, atol=1e-12, rtol=0)
+        np.testing.assert_allclose(batch.pressures[i], sim.pressures, atol=1e-5, rtol=0)
+
+
 def test_one_command_for_all_and_bad_commands():
     batch = BatchSimulator(nsim=3, nthread=1)
     batch.step([0.5, -0.5])
@@ -65,3 +86,10 @@ def test_bad_batch_arguments():
         BatchSimulator(nsim=2, params=[HydraulicParams()])
     with pytest.raises(ValueError, match="payload"):
         BatchSimulator(nsim=2, payload=[-1.0, 0.0])
+    with pytest.raises(ValueError, match="nthread"):
+        BatchSimulator(nsim=2, nthread=1.5)
+    batch = BatchSimulator(nsim=2, nthread=1)
+    with pytest.raises(ValueError, match=r"q must be finite, of shape \(2,\) or \(2, 2\)"):
+        batch.reset(np.zeros((2, 1)))
+    with pytest.raises(ValueError, match="q of simulation 1"):
+        batch.reset(np.radians([[-30.0, 60.0], [-30.0, 0.0]]))

@@ -28,6 +28,24 @@ def test_paper_gains_track_within_a_factor_of_two_of_table_3(runs, controller, j
         assert 0.5 <= ratio <= 2.0, f"{controller} {joint} {key}: {getattr(m, key):.2f} vs {TABLE_3[controller][joint][key]}"
 
 
+def test_metrics_cover_exactly_one_period(runs):
+    from hyq_mj.metrics import criteria
+
+    run = runs["pid"]
+    t = np.concatenate([[0.0], run.time])
+    e = np.concatenate([[0.0], run.error[:, 0]])
+    window = t >= t[-1] - run.period - 1e-9
+    assert t[window][-1] - t[window][0] == pytest.approx(run.period)
+    assert run.metrics["hip"].IAE == pytest.approx(criteria(t[window], e[window]).IAE)
+
+
+def test_windows_longer_than_the_run_are_an_error():
+    from hyq_mj.experiment import sine_tracking
+
+    with pytest.raises(ValueError, match="window <= duration"):
+        sine_tracking(duration=1.5)
+
+
 def test_at_most_two_switches_per_border_and_no_chatter(runs):
     gs = runs["gain_scheduled"]
     assert gs.switches.max() <= 2 and gs.switches.sum() > 0
@@ -51,6 +69,7 @@ def test_run_writes_metrics_figures_and_series(tmp_path):
             assert set(doc[name][joint]) == {"IE", "IAE", "ISE", "RMS", "max"}
             assert all(math.isfinite(v) for v in doc[name][joint].values())
     assert doc["units"]["ISE"] == "deg²·s"
+    assert f"{doc['pid']['hip']['IAE']:11.2f}" in done.stdout  # the simulated values are the ones printed
     assert set(doc["switches_per_cycle"]) == {"hip", "knee"}
     for png in ("fig5_walking_cycle.png", "fig8_sine_tracking.png", "fig9_pid_vs_gain_scheduling.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -81,7 +100,15 @@ def test_custom_gains_and_bad_gain_files(tmp_path):
     assert bad.returncode == 2 and "PIDGains.kp" in bad.stderr and str(gains) in bad.stderr
 
 
-def test_bad_options_are_clear_errors():
-    for argv, message in ((["--cycles", "two"], "whole number"), (["--controller", "lqr"], "invalid choice")):
+def test_bad_options_are_clear_errors(tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    for argv, message in (
+        (["--cycles", "two"], "whole number"),
+        (["--controller", "lqr"], "invalid choice"),
+        (["--out", str(afile / "sub")], "cannot create the folder"),
+        (["--gains", str(tmp_path)], "cannot be read"),
+        (["--video", str(tmp_path / "v.avi")], "must end in .mp4 or .gif"),
+    ):
         done = subprocess.run([sys.executable, "-m", "hyq_mj.run", *argv], capture_output=True, text=True)
         assert done.returncode == 2 and message in done.stderr

@@ -73,3 +73,34 @@ def test_a_switch_does_not_kick_the_command(transfer):
     assert np.all(kick > 50 * natural)
     jumps = np.abs(np.diff(_outputs(transfer), axis=0))[99:]
     assert np.all(jumps.max(axis=0) < kick / 10)  # spread over the ramp, or absorbed by the integral
+
+
+def test_a_scheduled_switch_inside_the_controller_does_not_kick():
+    """The reference crosses a border while the leg stands still: the command changes smoothly through the switch."""
+    from hyq_mj import Simulator
+    from hyq_mj.control.position import PositionController
+
+    sim = Simulator()
+    ws = Workspaces.paper()
+    controller = PositionController(sim, ws, deadband_width=None)
+    q = model_from_paper(np.radians([60.0, 60.0]))
+    border = ws.borders[0][1]  # hip, PID 2 / PID 3
+    refs = np.stack([np.linspace(border + 0.1, border - 0.1, 400), np.full(400, q[1])], axis=1)
+    controller.reset(refs[0])
+    out = np.array([controller(r, q) for r in refs])
+    assert controller.scheduler.switches[0].tolist() == [0, 1]
+    jumps = np.abs(np.diff(out, axis=0)).max(axis=0)
+    steady = np.abs(np.diff(out[:100], axis=0)).max(axis=0)
+    assert np.all(jumps < 3 * steady + 1e-9)
+
+
+def test_bad_workspaces_and_controller_options():
+    from hyq_mj import Simulator
+    from hyq_mj.control.position import PositionController
+
+    with pytest.raises(ValueError, match="Workspaces.borders must be two angles"):
+        Workspaces(borders=(0.1, 0.2), gains=scaled_table())
+    with pytest.raises(ValueError, match="Workspaces.hysteresis"):
+        Workspaces(borders=((0.2, 0.1), (0.2, 0.1)), gains=scaled_table(), hysteresis=float("nan"))
+    with pytest.raises(ValueError, match="transfer must be"):
+        PositionController(Simulator(), Workspaces.paper(), transfer="smooth")

@@ -34,6 +34,16 @@ def test_observations_match_the_spec_and_are_finite(domain, task):
 
 
 @pytest.mark.parametrize("domain, task", suite.ALL_TASKS)
+def test_rewards_lie_in_zero_one(domain, task):
+    env = suite.load(domain, task, task_kwargs={"random": 3})
+    rng = np.random.default_rng(3)
+    env.reset()
+    for _ in range(300):
+        ts = env.step(rng.uniform(-1, 1, 2))
+        assert 0.0 <= ts.reward <= 1.0
+
+
+@pytest.mark.parametrize("domain, task", suite.ALL_TASKS)
 def test_same_seed_same_trajectory(domain, task):
     _, a = _random_rollout(domain, task, seed=4, steps=200)
     _, b = _random_rollout(domain, task, seed=4, steps=200)
@@ -91,3 +101,16 @@ def test_unknown_names_are_clear_errors():
         suite.load("hyq_leg", "run")
     with pytest.raises(ValueError, match="no joint reference"):
         policies.pid(suite.load("hyq_leg", "stand"))
+    with pytest.raises(ValueError, match="target must be two joint angles"):
+        suite.load("hyq_leg", "hold", task_kwargs={"target": [1.0, 2.0, 3.0]})
+    with pytest.raises(ValueError, match="height must be a trunk height"):
+        suite.load("hyq_leg", "stand", task_kwargs={"height": 5.0})
+    with pytest.raises(TypeError, match="CycloidGait"):
+        suite.load("hyq_leg", "track_walk", task_kwargs={"gait": 3})
+    with pytest.raises(ValueError, match="not n_sub_steps"):
+        suite.load("hyq_leg", "hold", environment_kwargs={"n_sub_steps": 2})
+
+
+def test_policies_use_the_environment_control_step():
+    env = suite.load("hyq_leg", "hold", environment_kwargs={"control_timestep": 0.004})
+    assert policies.pid(env).controller.pid.sample_time == pytest.approx(0.004)

@@ -16,8 +16,8 @@ class PositionController:
 
     Args:
       sim: the simulator whose valve overlaps and polarity are used.
-      gains: fixed PID gains (error in rad, output in normalised command), or ``Workspaces`` for gain scheduling on
-        the measured joint angles, with bumpless transfer at every switch.
+      gains: fixed PID gains (error in rad, output in normalised command), or ``Workspaces`` for gain scheduling
+        (on the variable ``schedule_on`` names, with the gain change ``transfer`` names).
       deadband_width: band of the overlap compensation; ``None`` turns the compensation off.
       limit: PID output bound with anti-windup, or ``None`` for the paper's plain form.
       schedule_on: ``"reference"`` (the position within the walking cycle, the default) or ``"measured"`` (the
@@ -25,6 +25,7 @@ class PositionController:
       transfer: how the gains change at a switch (``DigitalPID.retune``): ``"ramp"`` over ``ramp_time``,
         ``"bumpless"`` or ``"step"``.
       ramp_time: s.
+      sample_time: the control period, s (1 ms in the paper; a multiple of it in coarser environments).
     """
 
     def __init__(
@@ -37,17 +38,22 @@ class PositionController:
         schedule_on: str = "reference",
         transfer: str = "ramp",
         ramp_time: float = 0.05,
+        sample_time: float = CONTROL_TIMESTEP,
     ) -> None:
         if schedule_on not in ("reference", "measured"):
             raise ValueError(f"schedule_on must be 'reference' or 'measured', got {schedule_on!r}")
+        if transfer not in ("ramp", "bumpless", "step"):
+            raise ValueError(f"transfer must be 'ramp', 'bumpless' or 'step', got {transfer!r}")
+        if not (isinstance(ramp_time, (int, float)) and np.isfinite(ramp_time) and ramp_time >= 0):
+            raise ValueError(f"ramp_time must be a finite number >= 0 s, got {ramp_time!r}")
         self.schedule_on = schedule_on
         self.transfer = transfer
-        self.ramp_samples = max(1, int(round(ramp_time / CONTROL_TIMESTEP)))
+        self.ramp_samples = max(1, int(round(ramp_time / sample_time))) if sample_time > 0 else 1
         self.scheduler = GainScheduler(gains) if isinstance(gains, Workspaces) else None
         if self.scheduler is None and not isinstance(gains, PIDGains):
             raise TypeError(f"gains must be PIDGains or Workspaces, got {type(gains).__name__}")
         first = gains if self.scheduler is None else gains.gains[1]
-        self.pid = DigitalPID(first, CONTROL_TIMESTEP, limit=limit)
+        self.pid = DigitalPID(first, sample_time, limit=limit)
         self.compensate = None if deadband_width is None else InverseDeadband(sim.params.valve, width=deadband_width)
         self.polarity = sim.polarity
 

@@ -36,15 +36,22 @@ class Workspaces:
     selector: int | None = 0
 
     def __post_init__(self) -> None:
-        for j, pair in enumerate(self.borders):
-            if len(pair) != 2 or not pair[0] > pair[1]:
-                raise ValueError(f"Workspaces.borders[{j}] must be two angles in decreasing order (rad), got {pair!r}")
+        if not (isinstance(self.hysteresis, (int, float)) and np.isfinite(self.hysteresis) and self.hysteresis >= 0):
+            raise ValueError(f"Workspaces.hysteresis must be a finite number >= 0 rad, got {self.hysteresis!r}")
+        try:
+            borders = np.asarray(self.borders, dtype=float)
+        except (TypeError, ValueError):
+            borders = np.zeros(0)
+        if borders.shape != (2, 2) or not np.all(np.isfinite(borders)):
+            raise ValueError(f"Workspaces.borders must be two angles (rad) for each of hip and knee, got {self.borders!r}")
+        for j, pair in enumerate(borders):
+            if not pair[0] > pair[1]:
+                raise ValueError(f"Workspaces.borders[{j}] must be in decreasing order (rad), got {pair.tolist()}")
             if not pair[0] - pair[1] > 2 * self.hysteresis:
                 raise ValueError(f"Workspaces.borders[{j}]: the middle workspace is narrower than the hysteresis band")
+        object.__setattr__(self, "borders", tuple(tuple(float(b) for b in pair) for pair in borders))
         if len(self.gains) != 3 or not all(isinstance(g, PIDGains) for g in self.gains):
             raise ValueError("Workspaces.gains must be three PIDGains, one per workspace")
-        if not self.hysteresis >= 0:
-            raise ValueError(f"Workspaces.hysteresis must be >= 0 rad, got {self.hysteresis!r}")
         if self.selector not in (0, 1, None):
             raise ValueError(f"Workspaces.selector must be 0 (hip), 1 (knee) or None, got {self.selector!r}")
 

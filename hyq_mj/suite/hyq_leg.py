@@ -118,7 +118,7 @@ class Hold(_LegTask):
     """Hold a posture against gravity (fixed scene). Starts within ±5° of the target; reward 1 within 1°."""
 
     def __init__(self, target: np.ndarray = HOME, random=None) -> None:
-        self.target = np.array(target, dtype=float)
+        self.target = _posture(target, "target")
         super().__init__(random=random)
 
     def initialize_episode(self, physics: Physics) -> None:
@@ -140,6 +140,8 @@ class TrackWalk(_LegTask):
     reward from the tracking error: 1 within 2°, falling off over 20°."""
 
     def __init__(self, gait: CycloidGait = CycloidGait(), random=None) -> None:
+        if not isinstance(gait, CycloidGait):
+            raise TypeError(f"gait must be a hyq_mj.trajectory.CycloidGait, got {type(gait).__name__}")
         self.gait = gait
         super().__init__(random=random)
 
@@ -165,6 +167,8 @@ class Stand(_LegTask):
     """Stand on the floor with the trunk at a height (slider scene, foot contact). Reward 1 within 2 cm."""
 
     def __init__(self, height: float = 0.5, random=None) -> None:
+        if not (isinstance(height, (int, float)) and 0.15 <= height <= 0.95):
+            raise ValueError(f"height must be a trunk height in [0.15, 0.95] m (the slider's travel), got {height!r}")
         self.height = float(height)
         super().__init__(random=random)
 
@@ -182,9 +186,25 @@ class Stand(_LegTask):
         return float(rewards.tolerance(physics.trunk_height() - self.height, bounds=(-0.02, 0.02), margin=0.2))
 
 
+def _posture(value: np.ndarray, name: str) -> np.ndarray:
+    """Two finite joint angles (rad) at least 5° inside the joint ranges (the task starts within ±5°)."""
+    try:
+        q = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        q = np.zeros(0)
+    margin = np.radians(5.0)
+    lo, hi = np.radians([-70.0, 20.0]) + margin, np.radians([50.0, 140.0]) - margin
+    if q.shape != (2,) or not np.all(np.isfinite(q)) or np.any(q < lo) or np.any(q > hi):
+        raise ValueError(f"{name} must be two joint angles (hip, knee) in rad within [{np.degrees(lo).round(0)}, "
+                         f"{np.degrees(hi).round(0)}] deg, got {value!r}")
+    return q
+
+
 def _environment(scene: str, task: base.Task, time_limit: float, environment_kwargs: dict | None,
                  params: HydraulicParams | None) -> control.Environment:
     kwargs = dict(environment_kwargs or {})
+    if "n_sub_steps" in kwargs:
+        raise ValueError("give control_timestep (a multiple of 1 ms), not n_sub_steps: the physics step is 1 ms")
     kwargs.setdefault("control_timestep", CONTROL_TIMESTEP)
     steps = kwargs["control_timestep"] / CONTROL_TIMESTEP
     if not (steps >= 1 and abs(steps - round(steps)) < 1e-9):

@@ -19,10 +19,11 @@ class ControllerPolicy:
     Args:
       env: an environment of ``hyq_mj.suite``.
       gains: fixed ``PIDGains`` or ``Workspaces`` for gain scheduling (normalised command per rad).
-      **options: keyword options of ``PositionController``.
+      **options: keyword options of ``PositionController``; the sample time is the environment's control step.
     """
 
     def __init__(self, env: control.Environment, gains: PIDGains | Workspaces, **options) -> None:
+        options.setdefault("sample_time", env.control_timestep())
         self.controller = PositionController(env.physics.simulator, gains, **options)
         spec = env.observation_spec()
         self.key = next((k for k in ("reference", "target") if k in spec), None)
