@@ -67,7 +67,7 @@ class Workspaces:
 
         Hip borders at 75.5° and 53.5°, knee borders at 72.5° and 55° (paper convention). By default the hip angle
         picks the workspace of both joints: along the walking cycle it crosses each border twice. The knee's own
-        angle would cross its lower border four times (it flexes to 67° in mid-stance as well as in the swing).
+        angle would cross its lower border four times (it flexes to 66° in mid-stance as well as in the swing).
         ``gains`` default to Table 2 times the scale factors.
         """
         points = np.array([model_from_paper(p) for p in OPERATING_POINTS])  # (workspace, joint)
