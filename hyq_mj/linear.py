@@ -1,0 +1,174 @@
+"""The linear model of the paper's §4.1: the leg and its hydraulics linearised about an operating point.
+
+States per joint j (hip 0, knee 1): spool position z_j and rate, chamber pressures p_A,j and p_B,j (deviations, Pa),
+and, shared, the joint angles q and rates (deviations, rad, rad/s). The input is the *compensated* command c_j: with
+the overlap cancelled by the inverse dead band (``hyq_mj.control.deadband``) the valve behaves as a critically
+lapped one whose opening is c_j, which is the plant a PID tuned on this model sees.
+
+- Spool: z'' = ω² (c - z) - 2 ζ ω z' (35 Hz, the simulator's spool).
+- Chambers (eq. 8-11 linearised): p_A' = β/V_A (K_qA z - (K_cA + C_cp) p_A + C_cp p_B - A_1 L q'), and
+  p_B' = β/V_B (-K_qB z - (K_cB + C_cp) p_B + C_cp p_A + A_2 L q'), with the flow gain K_q of eq. 8-9 averaged over
+  the two metering edges a chamber sees (P->A for c > 0, A->T for c < 0) and the flow-pressure coefficient K_c of the
+  centred valve (its leakage): a closed, overlapped valve adds no damping, as the paper found.
+- Leg: M q'' = L (A_1 p_A - A_2 p_B) - K q - D q', with the mass matrix M and the gravity stiffness from MuJoCo at the
+  operating point, the stiffness of the preloaded cylinders through their changing lever arms, and the viscous seal
+  friction D = B L² (Table 1's 500 N·s/m; zero for the paper's first, undamped form).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import control
+import mujoco
+import numpy as np
+
+from hyq_mj.hydraulics.params import HydraulicParams
+from hyq_mj.simulator import Simulator
+
+STATE_NAMES = (
+    "z_hip", "dz_hip", "z_knee", "dz_knee", "pA_hip", "pB_hip", "pA_knee", "pB_knee",
+    "q_hip", "q_knee", "dq_hip", "dq_knee",
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class OperatingPoint:
+    """The leg at rest at ``q``, its pressures holding it against gravity. SI units; arrays per joint (hip, knee).
+
+    Attributes:
+      q: (2,) joint angles, rad (model convention).
+      pressures: (2, 2) chamber pressures [joint, A/B], Pa absolute.
+      supply_pressure: Pa absolute.
+      lever_arm: (2,) dc/dq, m/rad.
+      lever_arm_slope: (2,) d²c/dq², m/rad².
+      force: (2,) cylinder forces holding the leg, N.
+      mass_matrix: (2, 2) joint-space inertia, kg·m² (cylinder moving masses included).
+      gravity_stiffness: (2, 2) d(bias torque)/dq, N·m/rad.
+      joint_damping: (2,) N·m·s/rad of the joint bearings.
+      volumes: (2, 2) chamber volumes [joint, A/B], m³.
+      flow_gain: (2, 2) K_q [joint, A/B], m³/s per unit opening.
+      flow_pressure: (2, 2) K_c [joint, A/B], m³/(s·Pa).
+    """
+
+    q: np.ndarray
+    pressures: np.ndarray
+    supply_pressure: float
+    lever_arm: np.ndarray
+    lever_arm_slope: np.ndarray
+    force: np.ndarray
+    mass_matrix: np.ndarray
+    gravity_stiffness: np.ndarray
+    joint_damping: np.ndarray
+    volumes: np.ndarray
+    flow_gain: np.ndarray
+    flow_pressure: np.ndarray
+
+
+def operating_point(q: np.ndarray, *, params: HydraulicParams | None = None, scene: str = "fixed") -> OperatingPoint:
+    """The operating point of the leg at rest at ``q`` (rad), read from MuJoCo and the hydraulic parameters."""
+    sim = Simulator(scene, params)
+    sim.reset(q)
+    p = sim.params
+    m, d, idx = sim.model, sim.data, sim.index
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    mass = full[np.ix_(idx.dof, idx.dof)]
+    bias0 = d.qfrc_bias[idx.dof].copy()
+    arm0 = sim.lever_arm
+    stiffness = np.zeros((2, 2))
+    slope = np.zeros(2)
+    h = 1e-6
+    for j in range(2):
+        torques, arms = [], []
+        for sign in (1.0, -1.0):
+            d.qpos[idx.qpos[j]] = q[j] + sign * h
+            mujoco.mj_forward(m, d)
+            torques.append(d.qfrc_bias[idx.dof].copy())
+            arms.append(sim.lever_arm[j])
+        d.qpos[idx.qpos[j]] = q[j]
+        stiffness[:, j] = (torques[0] - torques[1]) / (2 * h)
+        slope[j] = (arms[0] - arms[1]) / (2 * h)
+    mujoco.mj_forward(m, d)
+    assert np.allclose(d.qfrc_bias[idx.dof], bias0)
+    pressures, p_s, p_t = sim.pressures, sim.supply_pressure, p.fluid.tank_pressure
+    kv, g = p.valve.flow_coefficient, p.valve.leakage_conductance
+    root = np.sqrt(2.0 * np.clip(p_s - pressures, 0, None)) + np.sqrt(2.0 * np.clip(pressures - p_t, 0, None))
+    volumes = np.array([p.cylinder.chamber_volumes(x) for x in sim.piston_position])
+    return OperatingPoint(
+        q=np.asarray(q, dtype=float).copy(),
+        pressures=pressures,
+        supply_pressure=p_s,
+        lever_arm=arm0,
+        lever_arm_slope=slope,
+        force=sim.hydraulic_force,
+        mass_matrix=mass,
+        gravity_stiffness=stiffness,
+        joint_damping=m.dof_damping[idx.dof].copy(),
+        volumes=volumes,
+        flow_gain=0.5 * kv * root,
+        flow_pressure=np.full((2, 2), 2.0 * g),
+    )
+
+
+def state_space(op: OperatingPoint, *, params: HydraulicParams | None = None, viscous: bool = True) -> control.StateSpace:
+    """The MIMO model: inputs (c_hip, c_knee), outputs (q_hip, q_knee) in rad; states ``STATE_NAMES``.
+
+    ``viscous=False`` drops the seal's viscous friction: the paper's first, undamped form (§4.1).
+    """
+    p = params or HydraulicParams()
+    a1, a2 = p.cylinder.piston_area, p.cylinder.ring_area
+    beta, c_cp = p.fluid.bulk_modulus, p.cylinder.cross_leakage
+    w = 2 * math.pi * p.valve.spool_frequency
+    zeta = p.valve.spool_damping
+    a = np.zeros((12, 12))
+    b = np.zeros((12, 2))
+    for j in range(2):
+        z, dz, pa, pb, q, dq = 2 * j, 2 * j + 1, 4 + 2 * j, 5 + 2 * j, 8 + j, 10 + j
+        a[z, dz] = 1.0
+        a[dz, z], a[dz, dz], b[dz, j] = -w * w, -2 * zeta * w, w * w
+        ca, cb = beta / op.volumes[j, 0], beta / op.volumes[j, 1]
+        kqa, kqb = op.flow_gain[j]
+        kca, kcb = op.flow_pressure[j]
+        arm = op.lever_arm[j]
+        a[pa, z], a[pa, pa], a[pa, pb], a[pa, dq] = ca * kqa, -ca * (kca + c_cp), ca * c_cp, -ca * a1 * arm
+        a[pb, z], a[pb, pb], a[pb, pa], a[pb, dq] = -cb * kqb, -cb * (kcb + c_cp), cb * c_cp, cb * a2 * arm
+        a[q, dq] = 1.0
+    m_inv = np.linalg.inv(op.mass_matrix)
+    torque_p = np.zeros((2, 4))  # torque per pressure deviation
+    for j in range(2):
+        torque_p[j, 2 * j], torque_p[j, 2 * j + 1] = op.lever_arm[j] * a1, -op.lever_arm[j] * a2
+    stiffness = op.gravity_stiffness - np.diag(op.lever_arm_slope * op.force)
+    seal = p.friction.viscous if viscous else 0.0
+    damping = np.diag(seal * op.lever_arm**2 + op.joint_damping)
+    a[10:12, 4:8] = m_inv @ torque_p
+    a[10:12, 8:10] = -m_inv @ stiffness
+    a[10:12, 10:12] = -m_inv @ damping
+    c = np.zeros((2, 12))
+    c[0, 8], c[1, 9] = 1.0, 1.0
+    return control.ss(a, b, c, np.zeros((2, 2)), states=list(STATE_NAMES), inputs=["c_hip", "c_knee"],
+                      outputs=["q_hip", "q_knee"])
+
+
+def siso(op: OperatingPoint, joint: int, *, params: HydraulicParams | None = None,
+         viscous: bool = True) -> control.TransferFunction:
+    """Angle of ``joint`` over its compensated command, the other joint held still (the paper's decoupled SISO
+    model): a 6th-order transfer function (spool 2, chambers 2, joint 2)."""
+    if joint not in (0, 1):
+        raise ValueError(f"joint must be 0 (hip) or 1 (knee), got {joint!r}")
+    full = state_space(op, params=params, viscous=viscous)
+    keep = [2 * joint, 2 * joint + 1, 4 + 2 * joint, 5 + 2 * joint, 8 + joint, 10 + joint]
+    a = full.A[np.ix_(keep, keep)].copy()
+    # the other joint held still: its rows of the leg's inverse inertia are replaced by the joint's own inertia
+    m = op.mass_matrix[joint, joint]
+    p = params or HydraulicParams()
+    arm = op.lever_arm[joint]
+    seal = p.friction.viscous if viscous else 0.0
+    k = op.gravity_stiffness[joint, joint] - op.lever_arm_slope[joint] * op.force[joint]
+    a[5, 2], a[5, 3] = arm * p.cylinder.piston_area / m, -arm * p.cylinder.ring_area / m
+    a[5, 4], a[5, 5] = -k / m, -(seal * arm**2 + op.joint_damping[joint]) / m
+    b = full.B[keep, joint : joint + 1]
+    c = np.zeros((1, 6))
+    c[0, 4] = 1.0
+    return control.ss2tf(control.ss(a, b, c, np.zeros((1, 1))))

@@ -1,0 +1,104 @@
+"""The linear model against finite differences of the non-linear one (MuJoCo for the leg, the valve laws for the
+chambers), at the three operating points of Table 2."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from hyq_mj import HydraulicParams, Simulator
+from hyq_mj.control.paper import OPERATING_POINTS
+from hyq_mj.conventions import model_from_paper
+from hyq_mj.hydraulics.valve import orifice_flow
+from hyq_mj.linear import operating_point, siso, state_space
+
+POINTS = [model_from_paper(p) for p in OPERATING_POINTS]
+
+
+def _leg_acceleration(sim: Simulator, q: np.ndarray, dq: np.ndarray, pressures: np.ndarray) -> np.ndarray:
+    """Joint accelerations from MuJoCo's forces and inertia with the cylinder forces of ``pressures``, the foot
+    spring locked (as in the linear model) and no dry friction (the linear model has none)."""
+    m, d, idx = sim.model, sim.data, sim.index
+    d.qpos[idx.qpos], d.qvel[:] = q, 0.0
+    d.qvel[idx.dof] = dq
+    cyl, p_t = sim.params.cylinder, sim.params.fluid.tank_pressure
+    d.ctrl[:] = [cyl.force(*pressures[j], p_t) for j in range(2)]
+    mujoco.mj_forward(m, d)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    return np.linalg.solve(full[np.ix_(idx.dof, idx.dof)], d.qfrc_smooth[idx.dof])
+
+
+@pytest.mark.parametrize("q0", POINTS, ids=["PID1", "PID2", "PID3"])
+def test_leg_rows_match_finite_differences_of_mujoco(q0):
+    op = operating_point(q0)
+    a = state_space(op).A
+    sim = Simulator()
+    sim.reset(q0)
+    sim.model.tendon_frictionloss[:] = 0.0
+    sim.model.dof_frictionloss[:] = 0.0
+    p0 = sim.pressures
+    base = _leg_acceleration(sim, q0, np.zeros(2), p0)
+    np.testing.assert_allclose(base, 0.0, atol=1e-6)  # the operating point is an equilibrium
+    for j in range(2):
+        h = 1e-6
+        dq_plus = _leg_acceleration(sim, q0 + np.eye(2)[j] * h, np.zeros(2), p0)
+        dq_minus = _leg_acceleration(sim, q0 - np.eye(2)[j] * h, np.zeros(2), p0)
+        np.testing.assert_allclose((dq_plus - dq_minus) / (2 * h), a[10:12, 8 + j], rtol=2e-3, atol=1e-3)
+        v = _leg_acceleration(sim, q0, np.eye(2)[j] * 1e-4, p0) / 1e-4
+        np.testing.assert_allclose(v, a[10:12, 10 + j], rtol=2e-3, atol=1e-3)
+        for chamber in range(2):
+            dp = np.zeros((2, 2))
+            dp[j, chamber] = 1e3
+            per_pa = (_leg_acceleration(sim, q0, np.zeros(2), p0 + dp) - base) / 1e3
+            np.testing.assert_allclose(per_pa, a[10:12, 4 + 2 * j + chamber], rtol=1e-6, atol=1e-12)
+
+
+@pytest.mark.parametrize("q0", POINTS, ids=["PID1", "PID2", "PID3"])
+def test_chamber_rows_match_the_valve_laws(q0):
+    p = HydraulicParams()
+    op = operating_point(q0)
+    a, b = state_space(op).A, state_space(op).B
+    kv, g, dpt = p.valve.flow_coefficient, p.valve.leakage_conductance, p.valve.transition_pressure
+    p_s, p_t, beta = op.supply_pressure, p.fluid.tank_pressure, p.fluid.bulk_modulus
+    a1, c_cp = p.cylinder.piston_area, p.cylinder.cross_leakage
+
+    def rate_a(j: int, opening: float, pa: float, pb: float, v: float) -> float:
+        """dp_A/dt of the critically lapped (compensated) valve, eq. 8-11."""
+        q_in = orifice_flow(kv, max(opening, 0.0), p_s - pa, dpt)[0] - orifice_flow(kv, max(-opening, 0.0), pa - p_t, dpt)[0]
+        q_in += g * (p_s - pa) - g * (pa - p_t) - c_cp * (pa - pb)
+        return beta / op.volumes[j, 0] * (q_in - a1 * v)
+
+    for j in range(2):
+        pa, pb = op.pressures[j]
+        row = 4 + 2 * j
+        h = 1e2
+        assert (rate_a(j, 0, pa + h, pb, 0) - rate_a(j, 0, pa - h, pb, 0)) / (2 * h) == pytest.approx(a[row, row], rel=1e-6)
+        assert (rate_a(j, 0, pa, pb + h, 0) - rate_a(j, 0, pa, pb - h, 0)) / (2 * h) == pytest.approx(a[row, row + 1], rel=1e-6)
+        v = 1e-6
+        per_v = (rate_a(j, 0, pa, pb, v) - rate_a(j, 0, pa, pb, -v)) / (2 * v)
+        assert per_v * op.lever_arm[j] == pytest.approx(a[row, 10 + j], rel=1e-6)
+        # the flow gain: the average of the two metering edges the chamber sees (opening > 0 and < 0)
+        e = 1e-6
+        up = (rate_a(j, e, pa, pb, 0) - rate_a(j, 0, pa, pb, 0)) / e
+        down = (rate_a(j, 0, pa, pb, 0) - rate_a(j, -e, pa, pb, 0)) / e
+        assert 0.5 * (up + down) == pytest.approx(a[row, 2 * j], rel=1e-4)
+    assert b[1, 0] == pytest.approx((2 * np.pi * p.valve.spool_frequency) ** 2)
+
+
+def test_siso_forms_and_the_viscous_friction():
+    op = operating_point(POINTS[1])
+    for joint in (0, 1):
+        damped = np.roots(siso(op, joint).den[0][0])
+        bare = np.roots(siso(op, joint, viscous=False).den[0][0])
+        assert len(damped) == len(bare) == 6  # spool 2, chambers 2, joint 2
+        # the oil-column resonance (the oscillatory pair below the 35 Hz spool): viscous seal friction damps it
+        def oil(poles: np.ndarray) -> complex:
+            oscillatory = poles[poles.imag > 10]
+            return oscillatory[np.argmin(np.abs(oscillatory))]
+
+        assert 50 < oil(damped).imag < 2 * np.pi * 35
+        assert oil(damped).real < oil(bare).real < 0
+    with pytest.raises(ValueError, match="joint must be 0"):
+        siso(op, 2)
