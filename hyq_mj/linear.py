@@ -75,7 +75,6 @@ def operating_point(q: np.ndarray, *, params: HydraulicParams | None = None, sce
     full = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, full)
     mass = full[np.ix_(idx.dof, idx.dof)]
-    bias0 = d.qfrc_bias[idx.dof].copy()
     arm0 = sim.lever_arm
     stiffness = np.zeros((2, 2))
     slope = np.zeros(2)
@@ -91,7 +90,6 @@ def operating_point(q: np.ndarray, *, params: HydraulicParams | None = None, sce
         stiffness[:, j] = (torques[0] - torques[1]) / (2 * h)
         slope[j] = (arms[0] - arms[1]) / (2 * h)
     mujoco.mj_forward(m, d)
-    assert np.allclose(d.qfrc_bias[idx.dof], bias0)
     pressures, p_s, p_t = sim.pressures, sim.supply_pressure, p.fluid.tank_pressure
     kv, g = p.valve.flow_coefficient, p.valve.leakage_conductance
     root = np.sqrt(2.0 * np.clip(p_s - pressures, 0, None)) + np.sqrt(2.0 * np.clip(pressures - p_t, 0, None))
@@ -157,18 +155,10 @@ def siso(op: OperatingPoint, joint: int, *, params: HydraulicParams | None = Non
     model): a 6th-order transfer function (spool 2, chambers 2, joint 2)."""
     if joint not in (0, 1):
         raise ValueError(f"joint must be 0 (hip) or 1 (knee), got {joint!r}")
-    full = state_space(op, params=params, viscous=viscous)
+    # the other joint held still: drop the leg's inertial and stiffness coupling, then keep this joint's states
+    alone = dataclasses.replace(op, mass_matrix=np.diag(np.diag(op.mass_matrix)),
+                                gravity_stiffness=np.diag(np.diag(op.gravity_stiffness)))
+    full = state_space(alone, params=params, viscous=viscous)
     keep = [2 * joint, 2 * joint + 1, 4 + 2 * joint, 5 + 2 * joint, 8 + joint, 10 + joint]
-    a = full.A[np.ix_(keep, keep)].copy()
-    # the other joint held still: its rows of the leg's inverse inertia are replaced by the joint's own inertia
-    m = op.mass_matrix[joint, joint]
-    p = params or HydraulicParams()
-    arm = op.lever_arm[joint]
-    seal = p.friction.viscous if viscous else 0.0
-    k = op.gravity_stiffness[joint, joint] - op.lever_arm_slope[joint] * op.force[joint]
-    a[5, 2], a[5, 3] = arm * p.cylinder.piston_area / m, -arm * p.cylinder.ring_area / m
-    a[5, 4], a[5, 5] = -k / m, -(seal * arm**2 + op.joint_damping[joint]) / m
-    b = full.B[keep, joint : joint + 1]
-    c = np.zeros((1, 6))
-    c[0, 4] = 1.0
-    return control.ss2tf(control.ss(a, b, c, np.zeros((1, 1))))
+    sub = control.ss(full.A[np.ix_(keep, keep)], full.B[keep, joint : joint + 1], np.eye(6)[4:5], np.zeros((1, 1)))
+    return control.ss2tf(sub)

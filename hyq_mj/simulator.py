@@ -421,10 +421,4 @@ def _effect_array(value: object, shape: tuple[int, ...], effect: Effect, hook: s
 
 
 def _vector(value: Sequence[float], name: str, unit: str) -> np.ndarray:
-    try:
-        array = np.asarray(value, dtype=float).reshape(2)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be two numbers (hip, knee) in {unit}, got {value!r}") from error
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite, got {value!r} {unit}")
-    return array
+    return np.array(_validate.pair(value, name, unit))

@@ -16,6 +16,7 @@ from dm_control.utils import containers, rewards
 from dm_env import specs
 
 from hyq_mj import model as leg_model
+from hyq_mj.geometry import JOINT_RANGE
 from hyq_mj.hydraulics.params import HydraulicParams
 from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
 from hyq_mj.trajectory import CycloidGait
@@ -193,7 +194,7 @@ def _posture(value: np.ndarray, name: str) -> np.ndarray:
     except (TypeError, ValueError):
         q = np.zeros(0)
     margin = np.radians(5.0)
-    lo, hi = np.radians([-70.0, 20.0]) + margin, np.radians([50.0, 140.0]) - margin
+    lo, hi = JOINT_RANGE[:, 0] + margin, JOINT_RANGE[:, 1] - margin
     if q.shape != (2,) or not np.all(np.isfinite(q)) or np.any(q < lo) or np.any(q > hi):
         raise ValueError(f"{name} must be two joint angles (hip, knee) in rad within [{np.degrees(lo).round(0)}, "
                          f"{np.degrees(hi).round(0)}] deg, got {value!r}")
