@@ -7,9 +7,16 @@ lapped one whose opening is c_j, which is the plant a PID tuned on this model se
 
 - Spool: z'' = ω² (c - z) - 2 ζ ω z' (35 Hz, the simulator's spool).
 - Chambers (eq. 8-11 linearised): p_A' = β/V_A (K_qA z - (K_cA + C_cp) p_A + C_cp p_B - A_1 L q'), and
-  p_B' = β/V_B (-K_qB z - (K_cB + C_cp) p_B + C_cp p_A + A_2 L q'), with the flow gain K_q of eq. 8-9 averaged over
-  the two metering edges a chamber sees (P->A for c > 0, A->T for c < 0) and the flow-pressure coefficient K_c of the
-  centred valve (its leakage): a closed, overlapped valve adds no damping, as the paper found.
+  p_B' = β/V_B (-K_qB z - (K_cB + C_cp) p_B + C_cp p_A + A_2 L q'), with the flow gain K_q and the flow-pressure
+  coefficient K_c of eq. 8-9 at the operating point's valve opening c_0:
+
+  - ``opening=0`` (the leg at rest, the valve closed): K_q averaged over the two metering edges a chamber sees
+    (P->A for c > 0, A->T for c < 0), K_c the valve's leakage alone: a closed, overlapped valve adds almost no
+    damping, which is the paper's undamped model;
+  - ``opening=c_0 != 0`` (Merritt's operating point of a valve): the leg passes ``q`` at the steady speed that
+    opening gives against gravity and the viscous friction, K_q and K_c are those of the two edges open in that
+    direction, K_c = -dQ/dp of eq. 8-9 at the flowing pressure drops. K_c grows with the opening and damps the
+    oil column: this is where the flow-pressure coefficient matters.
 - Leg: M q'' = L (A_1 p_A - A_2 p_B) - K q - D q', with the mass matrix M and the gravity stiffness from MuJoCo at the
   operating point, the stiffness of the preloaded cylinders through their changing lever arms, and the viscous seal
   friction D = B L² (Table 1's 500 N·s/m; zero for the paper's first, undamped form).
@@ -23,8 +30,11 @@ import math
 import control
 import mujoco
 import numpy as np
+import scipy.optimize
 
+from hyq_mj import _validate
 from hyq_mj.hydraulics.params import HydraulicParams
+from hyq_mj.hydraulics.valve import orifice_flow
 from hyq_mj.simulator import Simulator
 
 STATE_NAMES = (
@@ -35,10 +45,13 @@ STATE_NAMES = (
 
 @dataclasses.dataclass(frozen=True)
 class OperatingPoint:
-    """The leg at rest at ``q``, its pressures holding it against gravity. SI units; arrays per joint (hip, knee).
+    """The leg at ``q``, at rest or passing at a steady speed, its pressures holding it against gravity and the
+    viscous friction. SI units; arrays per joint (hip, knee).
 
     Attributes:
       q: (2,) joint angles, rad (model convention).
+      opening: (2,) compensated valve openings c_0 (normalised, signed; 0 = closed, at rest).
+      piston_velocity: (2,) m/s, positive extending (zero at rest).
       pressures: (2, 2) chamber pressures [joint, A/B], Pa absolute.
       supply_pressure: Pa absolute.
       lever_arm: (2,) dc/dq, m/rad.
@@ -53,6 +66,8 @@ class OperatingPoint:
     """
 
     q: np.ndarray
+    opening: np.ndarray
+    piston_velocity: np.ndarray
     pressures: np.ndarray
     supply_pressure: float
     lever_arm: np.ndarray
@@ -66,8 +81,26 @@ class OperatingPoint:
     flow_pressure: np.ndarray
 
 
-def operating_point(q: np.ndarray, *, params: HydraulicParams | None = None, scene: str = "fixed") -> OperatingPoint:
-    """The operating point of the leg at rest at ``q`` (rad), read from MuJoCo and the hydraulic parameters."""
+def operating_point(q: np.ndarray, *, opening: float | tuple[float, float] = 0.0, direction: int = 0,
+                    params: HydraulicParams | None = None, scene: str = "fixed") -> OperatingPoint:
+    """The operating point of the leg at ``q`` (rad), read from MuJoCo and the hydraulic parameters.
+
+    Args:
+      q: (2,) joint angles, rad (model convention).
+      opening: compensated valve opening c_0 per joint (a number for both, or (hip, knee)), normalised and signed,
+        |c_0| <= 1. Zero puts the leg at rest with the valve closed; otherwise the pressures and the piston speed
+        are those of the leg passing ``q`` steadily with the valve open by c_0 (quasi-static: the inertial forces of
+        that speed are left out).
+      direction: for a joint at rest (c_0 = 0), which metering edges give the flow gain: 0 averages the two
+        directions, +1 (-1) takes the edges a positive (negative) command opens, for a small step that way. At rest
+        the pressure level is the holding one, which an opening only changes slowly (through K_c).
+    """
+    if direction not in (-1, 0, 1):
+        raise ValueError(f"direction must be -1, 0 or +1, got {direction!r}")
+    c0 = np.asarray(_validate.pair(np.broadcast_to(np.asarray(opening, dtype=float), (2,)) if np.ndim(opening) == 0
+                                   else opening, "opening", "normalised valve opening"))
+    if np.any(np.abs(c0) > 1.0):
+        raise ValueError(f"opening must be within [-1, 1] (the valve's nominal opening), got {opening!r}")
     sim = Simulator(scene, params)
     sim.reset(q)
     p = sim.params
@@ -90,24 +123,82 @@ def operating_point(q: np.ndarray, *, params: HydraulicParams | None = None, sce
         stiffness[:, j] = (torques[0] - torques[1]) / (2 * h)
         slope[j] = (arms[0] - arms[1]) / (2 * h)
     mujoco.mj_forward(m, d)
-    pressures, p_s, p_t = sim.pressures, sim.supply_pressure, p.fluid.tank_pressure
+    p_s, p_t = sim.supply_pressure, p.fluid.tank_pressure
     kv, g = p.valve.flow_coefficient, p.valve.leakage_conductance
-    root = np.sqrt(2.0 * np.clip(p_s - pressures, 0, None)) + np.sqrt(2.0 * np.clip(pressures - p_t, 0, None))
+    joint_damping = m.dof_damping[idx.dof].copy()
+    pressures, velocity = sim.pressures.copy(), np.zeros(2)
+    force = sim.hydraulic_force.copy()
+    flow_gain, flow_pressure = np.empty((2, 2)), np.full((2, 2), 2.0 * g)
+    for j in range(2):
+        if c0[j] == 0.0:  # closed: leakage only; the gains of one direction's edges, or both averaged
+            pa, pb = pressures[j]
+            positive = np.array([_edge(kv, 1.0, p_s - pa, p)[0], _edge(kv, 1.0, pb - p_t, p)[0]])
+            negative = np.array([_edge(kv, 1.0, pa - p_t, p)[0], _edge(kv, 1.0, p_s - pb, p)[0]])
+            flow_gain[j] = {1: positive, -1: negative, 0: 0.5 * (positive + negative)}[direction]
+            continue
+        damping = p.friction.viscous + joint_damping[j] / arm0[j] ** 2  # N·s/m at the piston
+        pressures[j], velocity[j] = _flowing(c0[j], pressures[j], force[j], damping, p_s, p)
+        force[j] += damping * velocity[j]
+        pa, pb = pressures[j]
+        fill, drain = (p_s - pa, pb - p_t) if c0[j] > 0 else (pa - p_t, p_s - pb)
+        q_fill, g_fill = _edge(kv, abs(c0[j]), fill, p)
+        q_drain, g_drain = _edge(kv, abs(c0[j]), drain, p)
+        a = abs(c0[j])
+        flow_gain[j] = (q_fill / a, q_drain / a) if c0[j] > 0 else (q_drain / a, q_fill / a)
+        flow_pressure[j] += (g_fill, g_drain) if c0[j] > 0 else (g_drain, g_fill)
     volumes = np.array([p.cylinder.chamber_volumes(x) for x in sim.piston_position])
     return OperatingPoint(
         q=np.asarray(q, dtype=float).copy(),
+        opening=c0,
+        piston_velocity=velocity,
         pressures=pressures,
         supply_pressure=p_s,
         lever_arm=arm0,
         lever_arm_slope=slope,
-        force=sim.hydraulic_force,
+        force=force,
         mass_matrix=mass,
         gravity_stiffness=stiffness,
-        joint_damping=m.dof_damping[idx.dof].copy(),
+        joint_damping=joint_damping,
         volumes=volumes,
-        flow_gain=0.5 * kv * root,
-        flow_pressure=np.full((2, 2), 2.0 * g),
+        flow_gain=flow_gain,
+        flow_pressure=flow_pressure,
     )
+
+
+def _edge(kv: float, opening: float, dp: float, p: HydraulicParams) -> tuple[float, float]:
+    """Flow (m³/s) through one metering edge open by ``opening`` and its derivative in the pressure drop (m³/(s·Pa))."""
+    return orifice_flow(kv, opening, dp, p.valve.transition_pressure)
+
+
+def _flowing(c0: float, rest: np.ndarray, holding: float, damping: float, p_s: float,
+             p: HydraulicParams) -> tuple[np.ndarray, float]:
+    """Chamber pressures (2,) Pa and piston speed m/s of a cylinder moving steadily with the valve open by ``c0``:
+    the flows of eq. 8-9 (with leakage) equal the swept ones, and the force equals ``holding + damping · v``."""
+    cyl, p_t, kv = p.cylinder, p.fluid.tank_pressure, p.valve.flow_coefficient
+    a1, a2, g, c_cp = cyl.piston_area, cyl.ring_area, p.valve.leakage_conductance, cyl.cross_leakage
+    a = abs(c0)
+
+    flow = a * kv * math.sqrt(p_s)  # m³/s: the scale of the flows
+    speed = flow / a1  # m/s: the scale of the piston speed
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        pa, pb, v = x[0] * 1e6, x[1] * 1e6, x[2] * speed
+        if c0 > 0:
+            qa, qb = _edge(kv, a, p_s - pa, p)[0], -_edge(kv, a, pb - p_t, p)[0]
+        else:
+            qa, qb = -_edge(kv, a, pa - p_t, p)[0], _edge(kv, a, p_s - pb, p)[0]
+        qa += g * (p_s - pa) - g * (pa - p_t) - c_cp * (pa - pb)
+        qb += g * (p_s - pb) - g * (pb - p_t) + c_cp * (pa - pb)
+        return np.array([(qa - a1 * v) / flow, (qb + a2 * v) / flow,
+                         (cyl.force(pa, pb, p_t) - holding - damping * v) / (a1 * 1e5)])
+
+    guess = np.array([rest[0] * 1e-6, rest[1] * 1e-6, math.copysign(0.5, c0)])
+    solution, _, _, message = scipy.optimize.fsolve(residual, guess, full_output=True, xtol=1e-12)
+    pa, pb = solution[0] * 1e6, solution[1] * 1e6
+    if np.max(np.abs(residual(solution))) > 1e-9 or not (p_t < min(pa, pb) and max(pa, pb) < p_s):
+        raise ValueError(f"no steady flow through the valve at opening {c0!r} against a load of {holding:.1f} N "
+                         f"({message.strip()}): the supply cannot move this load that way")
+    return np.array([pa, pb]), float(solution[2] * speed)
 
 
 def state_space(op: OperatingPoint, *, params: HydraulicParams | None = None, viscous: bool = True) -> control.StateSpace:
