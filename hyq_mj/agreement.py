@@ -155,7 +155,7 @@ def linear_tracking(op: OperatingPoint, gains: PIDGains, reference: np.ndarray, 
     for k in range(len(refs) - 1):
         x = a @ x + b @ (polarity * pid_(refs[k] - c @ x))
         q[k] = op.q + c @ x
-    loop = control.feedback(_pid_mimo(gains, polarity) * sysd, np.eye(2))
+    loop = control.feedback(sysd * _pid_mimo(gains, polarity), np.eye(2))
     return q, bool(np.max(np.abs(loop.poles())) < 1.0)
 
 

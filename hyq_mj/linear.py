@@ -140,12 +140,12 @@ def operating_point(q: np.ndarray, *, opening: float | tuple[float, float] = 0.0
         pressures[j], velocity[j] = _flowing(c0[j], pressures[j], force[j], damping, p_s, p)
         force[j] += damping * velocity[j]
         pa, pb = pressures[j]
-        fill, drain = (p_s - pa, pb - p_t) if c0[j] > 0 else (pa - p_t, p_s - pb)
-        q_fill, g_fill = _edge(kv, abs(c0[j]), fill, p)
-        q_drain, g_drain = _edge(kv, abs(c0[j]), drain, p)
+        # the pressure drops over the edges that chambers A and B see in this direction
+        drop_a, drop_b = (p_s - pa, pb - p_t) if c0[j] > 0 else (pa - p_t, p_s - pb)
         a = abs(c0[j])
-        flow_gain[j] = (q_fill / a, q_drain / a) if c0[j] > 0 else (q_drain / a, q_fill / a)
-        flow_pressure[j] += (g_fill, g_drain) if c0[j] > 0 else (g_drain, g_fill)
+        (q_a, g_a), (q_b, g_b) = _edge(kv, a, drop_a, p), _edge(kv, a, drop_b, p)
+        flow_gain[j] = (q_a / a, q_b / a)
+        flow_pressure[j] += (g_a, g_b)
     volumes = np.array([p.cylinder.chamber_volumes(x) for x in sim.piston_position])
     return OperatingPoint(
         q=np.asarray(q, dtype=float).copy(),

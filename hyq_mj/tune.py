@@ -94,7 +94,11 @@ def main(argv: list[str] | None = None) -> int:
         for d in doc["command_steps"]))
 
     spec = Specification()
-    designs = design.tune_points(spec=spec, seed=args.seed, maxiter=args.maxiter)
+    try:
+        designs = design.tune_points(spec=spec, seed=args.seed, maxiter=args.maxiter)
+    except ValueError as error:  # no gains met the specification within the search
+        print(f"error: {error}", file=sys.stderr)
+        return 1
     tuned = gains_table(tuple((h.tuning, k.tuning) for h, k in designs))
     figures_tuning.plant_bode(designs, out / "plant_bode.png")
     figures_tuning.tuned_steps(designs, out / "tuned_steps.png")

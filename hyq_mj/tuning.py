@@ -213,7 +213,8 @@ def tune(plants: list[control.TransferFunction | control.StateSpace], *, spec: S
                 return 1e3
             worst = max(worst, spec.ratios(*fast_metrics(y, loop.ts)))
             ms = max(ms, loop.sensitivity(gains))
-        return 10.0 + worst if worst > 1.0 else ms  # feasible designs (cost < 10) rank by robustness
+        # feasible designs (cost < 10) rank by robustness; 1 % of margin covers the fast metrics' sampling
+        return 10.0 + worst if worst > 0.99 else ms
 
     log_bounds = [(math.log10(lo), math.log10(hi)) for lo, hi in bounds]
     with warnings.catch_warnings():

@@ -102,3 +102,59 @@ def test_siso_forms_and_the_viscous_friction():
         assert oil(damped).real < oil(bare).real < 0
     with pytest.raises(ValueError, match="joint must be 0"):
         siso(op, 2)
+
+
+@pytest.mark.parametrize("opening", [0.02, -0.02, 0.2])
+def test_flowing_operating_point_balances_flows_and_forces(opening):
+    """With the valve open, the pressures and speed make eq. 8-9's flows equal the swept ones and the cylinder force
+    equal the holding force plus the viscous friction; K_q and K_c are the open edges' derivatives."""
+    p = HydraulicParams()
+    q0 = POINTS[1]
+    rest = operating_point(q0)
+    op = operating_point(q0, opening=(opening, 0.0))
+    kv, g, dpt = p.valve.flow_coefficient, p.valve.leakage_conductance, p.valve.transition_pressure
+    p_s, p_t = op.supply_pressure, p.fluid.tank_pressure
+    a1, a2 = p.cylinder.piston_area, p.cylinder.ring_area
+    pa, pb = op.pressures[0]
+    v = op.piston_velocity[0]
+    a = abs(opening)
+
+    def chamber_flows(pa: float, pb: float, a: float) -> tuple[float, float]:
+        if opening > 0:
+            qa, qb = orifice_flow(kv, a, p_s - pa, dpt)[0], -orifice_flow(kv, a, pb - p_t, dpt)[0]
+        else:
+            qa, qb = -orifice_flow(kv, a, pa - p_t, dpt)[0], orifice_flow(kv, a, p_s - pb, dpt)[0]
+        cross = p.cylinder.cross_leakage * (pa - pb)
+        return qa + g * (p_s - 2 * pa + p_t) - cross, qb + g * (p_s - 2 * pb + p_t) + cross
+
+    qa, qb = chamber_flows(pa, pb, a)
+    assert np.sign(v) == np.sign(opening)
+    assert qa == pytest.approx(a1 * v, rel=1e-8) and qb == pytest.approx(-a2 * v, rel=1e-8)
+    viscous = p.friction.viscous + rest.joint_damping[0] / rest.lever_arm[0] ** 2
+    assert p.cylinder.force(pa, pb, p_t) == pytest.approx(rest.force[0] + viscous * v, abs=1e-6)
+    assert op.force[0] == pytest.approx(rest.force[0] + viscous * v)
+    # the gains against finite differences of the same flows
+    h, e = 1e2, 1e-7
+    kc_a = -(chamber_flows(pa + h, pb, a)[0] - chamber_flows(pa - h, pb, a)[0]) / (2 * h)
+    kc_b = -(chamber_flows(pa, pb + h, a)[1] - chamber_flows(pa, pb - h, a)[1]) / (2 * h)
+    np.testing.assert_allclose(op.flow_pressure[0] + p.cylinder.cross_leakage, [kc_a, kc_b], rtol=1e-5)
+    kq_a = (chamber_flows(pa, pb, a + e)[0] - chamber_flows(pa, pb, a - e)[0]) / (2 * e) * np.sign(opening)
+    kq_b = -(chamber_flows(pa, pb, a + e)[1] - chamber_flows(pa, pb, a - e)[1]) / (2 * e) * np.sign(opening)
+    np.testing.assert_allclose(op.flow_gain[0], [kq_a, kq_b], rtol=1e-5)
+    assert np.all(op.flow_pressure[0] > 10 * rest.flow_pressure[0])  # the open valve's K_c dwarfs the leakage
+    # the knee, left closed, keeps its rest values
+    np.testing.assert_allclose(op.pressures[1], rest.pressures[1])
+    assert op.piston_velocity[1] == 0.0
+
+
+def test_direction_picks_the_metering_edges_and_bad_input_is_named():
+    q0 = POINTS[0]
+    up, down, mean = (operating_point(q0, direction=d) for d in (1, -1, 0))
+    np.testing.assert_allclose(0.5 * (up.flow_gain + down.flow_gain), mean.flow_gain)
+    assert not np.allclose(up.flow_gain, down.flow_gain)  # the asymmetric cylinder under load
+    with pytest.raises(ValueError, match="direction must be"):
+        operating_point(q0, direction=2)
+    with pytest.raises(ValueError, match="opening must be within"):
+        operating_point(q0, opening=1.5)
+    with pytest.raises(ValueError, match="opening must be two finite numbers"):
+        operating_point(q0, opening=(0.1, float("nan")))
