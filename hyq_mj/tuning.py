@@ -133,9 +133,6 @@ class _FastLoop:
         c[:n] = self.c
         return a, b, c
 
-    def stable(self, gains: np.ndarray) -> bool:
-        return bool(np.max(np.abs(np.linalg.eigvals(self.matrices(gains)[0]))) < 1.0 - 1e-12)
-
     def step(self, gains: np.ndarray) -> np.ndarray | None:
         """(n,) unit-step response of the angle, or None when the loop is unstable."""
         a, b, c = self.matrices(gains)
@@ -185,7 +182,6 @@ class Tuning:
 
 def tune(plants: list[control.TransferFunction | control.StateSpace], *, spec: Specification = Specification(),
          bounds: tuple[tuple[float, float], ...] = ((1e-3, 1.0), (1e-4, 10.0), (1e-7, 1e-2)),
-         stable_on: list[control.TransferFunction | control.StateSpace] = (),
          seed: int = 0, maxiter: int = 60) -> Tuning:
     """The PID (kp 1/rad, ki 1/(rad·s), kd s/rad, on the normalised command) of least M_s that meets ``spec`` on all
     ``plants`` (continuous SISO models of angle over compensated command).
@@ -200,13 +196,10 @@ def tune(plants: list[control.TransferFunction | control.StateSpace], *, spec: S
         if not (0 < low < high):
             raise ValueError(f"gain bounds must be 0 < low < high, got {bounds!r}")
     loops = [_FastLoop(discretise(g), spec) for g in plants]
-    guards = [_FastLoop(discretise(g), spec) for g in stable_on]
 
     def cost(x: np.ndarray) -> float:
         gains = 10.0**x
         worst, ms = 0.0, 0.0
-        if any(not guard.stable(gains) for guard in guards):
-            return 1e3
         for loop in loops:
             y = loop.step(gains)
             if y is None:
