@@ -240,16 +240,33 @@ def state_space(op: OperatingPoint, *, params: HydraulicParams | None = None, vi
                       outputs=["q_hip", "q_knee"])
 
 
-def siso(op: OperatingPoint, joint: int, *, params: HydraulicParams | None = None,
-         viscous: bool = True) -> control.TransferFunction:
+def siso(op: OperatingPoint, joint: int, *, params: HydraulicParams | None = None, viscous: bool = True,
+         valve: control.TransferFunction | None = None) -> control.TransferFunction:
     """Angle of ``joint`` over its compensated command, the other joint held still (the paper's decoupled SISO
-    model): a 6th-order transfer function (spool 2, chambers 2, joint 2)."""
+    model).
+
+    With ``valve=None`` the valve is the simulator's spool: a 6th-order transfer function (spool 2, chambers 2,
+    joint 2). ``valve`` replaces the spool by another model of the opening over the command with unit DC gain, such
+    as the third-order lag fitted on the valve bench (``hyq_mj.valve_bench.FrequencyResponse.transfer_function``),
+    which is how the paper built its linear model (§5, Fig. 4): a 7th-order transfer function.
+    """
     if joint not in (0, 1):
         raise ValueError(f"joint must be 0 (hip) or 1 (knee), got {joint!r}")
+    if valve is not None:
+        if not (isinstance(valve, control.TransferFunction) and valve.ninputs == valve.noutputs == 1
+                and valve.isctime() and abs(float(np.real(valve.dcgain())) - 1.0) < 1e-6):
+            raise ValueError("valve must be a continuous SISO python-control TransferFunction with unit DC gain "
+                             f"(normalised opening over command), got {valve!r}")
     # the other joint held still: drop the leg's inertial and stiffness coupling, then keep this joint's states
     alone = dataclasses.replace(op, mass_matrix=np.diag(np.diag(op.mass_matrix)),
                                 gravity_stiffness=np.diag(np.diag(op.gravity_stiffness)))
     full = state_space(alone, params=params, viscous=viscous)
-    keep = [2 * joint, 2 * joint + 1, 4 + 2 * joint, 5 + 2 * joint, 8 + joint, 10 + joint]
-    sub = control.ss(full.A[np.ix_(keep, keep)], full.B[keep, joint : joint + 1], np.eye(6)[4:5], np.zeros((1, 1)))
-    return control.ss2tf(sub)
+    if valve is None:
+        keep = [2 * joint, 2 * joint + 1, 4 + 2 * joint, 5 + 2 * joint, 8 + joint, 10 + joint]
+        sub = control.ss(full.A[np.ix_(keep, keep)], full.B[keep, joint : joint + 1], np.eye(6)[4:5], np.zeros((1, 1)))
+        return control.ss2tf(sub)
+    # chambers and joint driven by the opening z itself, after the given valve model
+    keep = [4 + 2 * joint, 5 + 2 * joint, 8 + joint, 10 + joint]
+    hydraulic = control.ss(full.A[np.ix_(keep, keep)], full.A[keep, 2 * joint : 2 * joint + 1], np.eye(4)[2:3],
+                           np.zeros((1, 1)))
+    return control.ss2tf(hydraulic * control.ss(valve))

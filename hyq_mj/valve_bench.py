@@ -11,7 +11,9 @@ depends on the command amplitude (the default, ±10 V, is the full-scale sweep o
 from __future__ import annotations
 
 import dataclasses
+import math
 
+import control
 import numpy as np
 import scipy.optimize
 
@@ -78,6 +80,13 @@ class FrequencyResponse:
     def fitted(self, frequency: np.ndarray) -> np.ndarray:
         """The fitted third-order lag at ``frequency`` (Hz), complex."""
         return third_order_lag(np.asarray(frequency, dtype=float), *self.lag)
+
+    def transfer_function(self) -> control.TransferFunction:
+        """The fitted third-order lag as a python-control transfer function (unit DC gain), the paper's linear
+        valve model (§5)."""
+        f2, zeta, f1 = self.lag
+        w2, w1 = 2 * math.pi * f2, 2 * math.pi * f1
+        return control.tf([w2 * w2], [1.0, 2 * zeta * w2, w2 * w2]) * control.tf([w1], [1.0, w1])
 
 
 def third_order_lag(frequency: np.ndarray, f2: float, zeta: float, f1: float) -> np.ndarray:

@@ -3,6 +3,7 @@ chambers), at the three operating points of Table 2."""
 
 from __future__ import annotations
 
+import control
 import mujoco
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from hyq_mj.control.paper import OPERATING_POINTS
 from hyq_mj.conventions import model_from_paper
 from hyq_mj.hydraulics.valve import orifice_flow
 from hyq_mj.linear import operating_point, siso, state_space
+from hyq_mj.valve_bench import FrequencyResponse
 
 POINTS = [model_from_paper(p) for p in OPERATING_POINTS]
 
@@ -158,3 +160,24 @@ def test_direction_picks_the_metering_edges_and_bad_input_is_named():
         operating_point(q0, opening=1.5)
     with pytest.raises(ValueError, match="opening must be two finite numbers"):
         operating_point(q0, opening=(0.1, float("nan")))
+
+
+def test_siso_with_the_bench_fitted_valve_is_the_papers_seventh_order_form():
+    # a lag as the bench fits it: 36 Hz second order (ζ 0.6) in series with a 90 Hz first order
+    bench = FrequencyResponse(np.array([1.0]), np.array([1.0 + 0j]), 1.0, (36.0, 0.6, 90.0), 0.0)
+    lag = bench.transfer_function()
+    assert lag.dcgain() == pytest.approx(1.0)
+    np.testing.assert_allclose(control_response(lag, [5.0, 40.0]), bench.fitted(np.array([5.0, 40.0])), rtol=1e-9)
+    op = operating_point(POINTS[1])
+    for joint in (0, 1):
+        paper = siso(op, joint, valve=lag)
+        ours = siso(op, joint)
+        assert len(paper.poles()) == 7 and len(ours.poles()) == 6
+        # the same plant where both valve models are flat (well below the valve's bandwidth)
+        np.testing.assert_allclose(control_response(paper, [0.5]), control_response(ours, [0.5]), rtol=5e-3)
+    with pytest.raises(ValueError, match="unit DC gain"):
+        siso(op, 0, valve=2 * lag)
+
+
+def control_response(system, frequency_hz) -> np.ndarray:
+    return control.frequency_response(system, 2 * np.pi * np.asarray(frequency_hz)).complex
