@@ -11,6 +11,8 @@ coupling; both are compared on the stepped joint's angle change.
 from __future__ import annotations
 
 import dataclasses
+import math
+import numbers
 import control
 import numpy as np
 
@@ -64,10 +66,11 @@ def command_step(q0: np.ndarray, joint: int, opening: float, *, duration: float 
     ``duration`` s, on the simulator and on the linear model."""
     if joint not in (0, 1):
         raise ValueError(f"joint must be 0 (hip) or 1 (knee), got {joint!r}")
-    if not (isinstance(opening, (int, float)) and 0 < abs(opening) <= 1):
+    if not (_real(opening) and 0 < abs(opening) <= 1):
         raise ValueError(f"opening must be a number with 0 < |opening| <= 1 (normalised), got {opening!r}")
-    if not (isinstance(duration, (int, float)) and duration >= 10 * CONTROL_TIMESTEP):
-        raise ValueError(f"duration must be at least 10 ms, got {duration!r} s")
+    if not (_real(duration) and 10 * CONTROL_TIMESTEP <= duration <= 600.0):
+        raise ValueError(f"duration must be a number of seconds from 0.01 to 600, got {duration!r}")
+    opening, duration = float(opening), float(duration)
     sim = Simulator("fixed", params)
     sim.reset(q0)
     positive, negative = sim.params.valve.overlaps
@@ -105,8 +108,18 @@ def command_step(q0: np.ndarray, joint: int, opening: float, *, duration: float 
 
 def step_opening(q0: np.ndarray, joint: int, travel: float, *, duration: float = 1.0,
                  params: HydraulicParams | None = None) -> float:
-    """The opening whose step moves ``joint`` by ``travel`` rad in ``duration`` s on the linear model, signed towards
-    the farther end of the joint's range."""
+    """The opening whose step moves ``joint`` by ``travel`` rad (> 0) in ``duration`` s on the linear model, signed
+    towards the farther end of the joint's range.
+
+    Raises:
+      ValueError: for a bad joint or travel, or a travel that needs more than the fully open valve.
+    """
+    if joint not in (0, 1):
+        raise ValueError(f"joint must be 0 (hip) or 1 (knee), got {joint!r}")
+    if not (_real(travel) and 0 < travel < math.pi):
+        raise ValueError(f"travel must be a number of radians in (0, π), got {travel!r}")
+    if not (_real(duration) and 10 * CONTROL_TIMESTEP <= duration <= 600.0):
+        raise ValueError(f"duration must be a number of seconds from 0.01 to 600, got {duration!r}")
     room = JOINT_RANGE[joint] - np.asarray(q0)[joint]  # (down, up), rad
     angle_sign = 1.0 if abs(room[1]) >= abs(room[0]) else -1.0
     sign = 1 if angle_sign * np.sign(operating_point(q0, params=params).lever_arm[joint]) > 0 else -1
@@ -115,7 +128,15 @@ def step_opening(q0: np.ndarray, joint: int, travel: float, *, duration: float =
     u = np.zeros((2, len(t)))
     u[joint] = sign
     travel_per_opening = abs(control.forced_response(state_space(op, params=params), T=t, U=u).outputs[joint][-1])
-    return float(sign * travel / travel_per_opening)
+    opening = travel / travel_per_opening
+    if opening > 1.0:
+        raise ValueError(f"a travel of {travel!r} rad in {duration!r} s needs the valve {opening:.2f} times fully open")
+    return float(sign * opening)
+
+
+def _real(value: object) -> bool:
+    """A finite real number (NumPy scalars included), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)) and math.isfinite(value)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -12,9 +12,12 @@ valve too, and the README reports what happens there.
 from __future__ import annotations
 
 import dataclasses
+import math
+import numbers
 
 import control
 import numpy as np
+import scipy.optimize
 
 from hyq_mj.control.paper import OPERATING_POINTS
 from hyq_mj.conventions import model_from_paper
@@ -32,7 +35,7 @@ def walking_speeds(gait: CycloidGait = CycloidGait(), points: tuple[np.ndarray, 
 
     The RMS, the measure valves are sized by, rather than the mean |speed|: at PID 3 the hip's mean speed (0.83
     rad/s against an RMS of 1.17) opens the valve too little for any PID to settle within 0.5 s (the search's best
-    settles in 0.502 s)."""
+    settles in 0.506 s)."""
     t = np.linspace(0.0, gait.period, 2001)[:-1]
     q = gait.joint_angles(t)
     dq = np.gradient(gait.joint_angles(np.concatenate([t, [gait.period]])), axis=0)[:-1] / (t[1] - t[0])
@@ -45,7 +48,7 @@ class DesignPlants:
     """The plants of one joint at one point: angle over PID output (valve polarity included), continuous.
 
     Attributes:
-      openings: (extending, retracting) compensated openings the walk's mean speed needs, signed.
+      openings: (extending, retracting) compensated openings that move the joint at the design speed, signed.
       flowing: the two plants linearised at those openings.
       closed: the plant with the valve closed (leg at rest, flow gains of both directions averaged).
     """
@@ -56,20 +59,38 @@ class DesignPlants:
 
 
 def design_plants(q: np.ndarray, joint: int, speed: float, *, params: HydraulicParams | None = None) -> DesignPlants:
-    """Plants of ``joint`` at ``q`` (rad) for a joint speed ``speed`` (rad/s) through it."""
-    p = params or HydraulicParams()
+    """Plants of ``joint`` at ``q`` (rad) for a joint speed ``speed`` (rad/s, > 0) through it, either way.
+
+    Each direction's opening is the one at which the flowing operating point (``operating_point(q, opening=c0)``)
+    moves the joint at ``speed``.
+
+    Raises:
+      ValueError: for a joint other than 0 or 1, a speed that is not a finite number > 0 rad/s, or a speed the valve
+        cannot reach fully open.
+    """
+    if joint not in (0, 1):
+        raise ValueError(f"joint must be 0 (hip) or 1 (knee), got {joint!r}")
+    if not (isinstance(speed, numbers.Real) and math.isfinite(speed) and speed > 0):
+        raise ValueError(f"speed must be a finite number > 0 rad/s, got {speed!r}")
     rest = operating_point(q, params=params)
     polarity = float(np.sign(rest.lever_arm[joint]))
-    piston = abs(rest.lever_arm[joint]) * speed  # m/s
-    openings, plants = [], []
-    for sign in (1, -1):  # extending: P->A fills the piston side; retracting: P->B fills the ring side
-        gains = operating_point(q, direction=sign, params=params).flow_gain[joint]
-        c0 = sign * min(1.0, (p.cylinder.piston_area / gains[0] if sign > 0 else p.cylinder.ring_area / gains[1])
-                        * piston)
+
+    def flowing(c0: float):
         opening = np.zeros(2)
         opening[joint] = c0
+        return operating_point(q, opening=tuple(opening), params=params)
+
+    def excess(c0: float) -> float:  # joint speed at opening c0 beyond the target, rad/s
+        op = flowing(c0)
+        return abs(op.piston_velocity[joint] / op.lever_arm[joint]) - speed
+
+    openings, plants = [], []
+    for sign in (1.0, -1.0):  # extending: P->A fills the piston side; retracting: P->B fills the ring side
+        if excess(sign) < 0:
+            raise ValueError(f"the fully open valve moves joint {joint} slower than {speed!r} rad/s at q = {q!r} rad")
+        c0 = sign * scipy.optimize.brentq(lambda a: excess(sign * a), 1e-6, 1.0, xtol=1e-9)
         openings.append(float(c0))
-        plants.append(polarity * siso(operating_point(q, opening=tuple(opening), params=params), joint))
+        plants.append(polarity * siso(flowing(c0), joint))
     return DesignPlants((openings[0], openings[1]), (plants[0], plants[1]), polarity * siso(rest, joint))
 
 

@@ -95,7 +95,7 @@ def operating_point(q: np.ndarray, *, opening: float | tuple[float, float] = 0.0
         directions, +1 (-1) takes the edges a positive (negative) command opens, for a small step that way. At rest
         the pressure level is the holding one, which an opening only changes slowly (through K_c).
     """
-    if direction not in (-1, 0, 1):
+    if isinstance(direction, (bool, np.bool_)) or direction not in (-1, 0, 1):
         raise ValueError(f"direction must be -1, 0 or +1, got {direction!r}")
     c0 = np.asarray(_validate.pair(np.broadcast_to(np.asarray(opening, dtype=float), (2,)) if np.ndim(opening) == 0
                                    else opening, "opening", "normalised valve opening"))

@@ -4,7 +4,11 @@ to 5 % within 0.5 s, overshoot at most 10 %.
 The loop is the one that runs on the simulator, in discrete time: the plant (``hyq_mj.linear.siso``) under a
 zero-order hold at the 1 ms control step, and the digital PID of eq. 17-19 exactly,
 
-    C(z) = kp + ki·Ts/2·(z + 1)/(z - 1) + kd·(z - 1)/(Ts·z).
+    C(z) = kp + ki·Ts/2·(z + 1)/(z - 1) + kd·(z - 1)/(Ts·z),
+
+from rest (e_-1 = 0). ``DigitalPID`` takes e_-1 = e_0 on its first sample instead, so it skips the derivative kick
+kd·e_0/Ts of a step's first sample; with the tuned kd (about 1e-6 s/rad) that is a command of 1e-3 per rad of step for
+1 ms.
 
 The gains are searched (``scipy.optimize.differential_evolution``, seeded) over decades of kp, ki and kd for the most
 robust loop that meets the specification on every plant given (say the same point with the valve opening either
@@ -17,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import warnings
 
 import control
@@ -49,7 +54,10 @@ class Specification:
         _validate.positive(self, "rise_time", "s")
         _validate.positive(self, "settling_time", "s")
         _validate.positive(self, "overshoot", "%")
+        _validate.positive(self, "horizon", "s")
         _validate.less_than(self, "settling_time", "horizon")
+        if self.horizon > 60.0:
+            raise ValueError(f"Specification.horizon must be at most 60 s (1 ms samples), got {self.horizon!r}")
 
     def ratios(self, rise: float, settling: float, overshoot: float) -> float:
         """The worst of the three results over its bound: <= 1 meets the specification."""
@@ -95,7 +103,9 @@ def step_metrics(plant_d: control.StateSpace, gains: tuple[float, float, float],
     t = np.arange(0.0, spec.horizon, plant_d.dt)
     response = control.step_response(loop, T=t)
     info = control.step_info(response.outputs, T=t, SettlingTimeThreshold=0.05, RiseTimeLimits=(0.0, 0.8))
-    return StepMetrics(float(info["RiseTime"]), float(info["SettlingTime"]), float(info["Overshoot"]),
+    # step_info gives NaN for a response that has not settled within the horizon: that fails the specification
+    rise, settling, overshoot = (float(info[k]) for k in ("RiseTime", "SettlingTime", "Overshoot"))
+    return StepMetrics(*(v if math.isfinite(v) else math.inf for v in (rise, settling, overshoot)),
                        _FastLoop(plant_d, spec).sensitivity(np.asarray(gains)))
 
 
@@ -192,9 +202,14 @@ def tune(plants: list[control.TransferFunction | control.StateSpace], *, spec: S
     """
     if not plants:
         raise ValueError("tune needs at least one plant")
-    for low, high in bounds:
-        if not (0 < low < high):
-            raise ValueError(f"gain bounds must be 0 < low < high, got {bounds!r}")
+    for g in plants:
+        if not (isinstance(g, (control.TransferFunction, control.StateSpace)) and g.ninputs == g.noutputs == 1
+                and g.isctime()):
+            raise ValueError(f"plants must be continuous SISO python-control systems, got {g!r}")
+    if len(bounds) != 3 or not all(len(b) == 2 and all(isinstance(v, numbers.Real) and math.isfinite(v) for v in b)
+                                   and 0 < b[0] < b[1] for b in bounds):
+        raise ValueError(f"bounds must be three (low, high) pairs for kp, ki, kd with 0 < low < high, finite, "
+                         f"got {bounds!r}")
     loops = [_FastLoop(discretise(g), spec) for g in plants]
 
     def cost(x: np.ndarray) -> float:

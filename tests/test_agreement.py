@@ -34,6 +34,17 @@ def test_command_step_rejects_bad_input():
         agreement.command_step(design.POINTS[0], 0, 0.0)
     with pytest.raises(ValueError, match="duration"):
         agreement.command_step(design.POINTS[0], 0, 0.01, duration=0.001)
+    with pytest.raises(ValueError, match="duration"):
+        agreement.command_step(design.POINTS[0], 0, 0.01, duration=float("inf"))
+    with pytest.raises(ValueError, match="opening must be"):
+        agreement.command_step(design.POINTS[0], 0, True)
+    assert agreement.command_step(design.POINTS[0], 0, np.float32(0.01), duration=0.05).opening == pytest.approx(0.01)
+    with pytest.raises(ValueError, match="joint must be"):
+        agreement.step_opening(design.POINTS[0], 2, 0.1)
+    with pytest.raises(ValueError, match="travel must be"):
+        agreement.step_opening(design.POINTS[0], 0, -0.1)
+    with pytest.raises(ValueError, match="fully open"):
+        agreement.step_opening(design.POINTS[0], 0, 3.0, duration=0.02)
 
 
 def test_linear_tracking_equals_the_closed_loop_transfer():

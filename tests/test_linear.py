@@ -152,10 +152,19 @@ def test_flowing_operating_point_balances_flows_and_forces(opening):
 def test_direction_picks_the_metering_edges_and_bad_input_is_named():
     q0 = POINTS[0]
     up, down, mean = (operating_point(q0, direction=d) for d in (1, -1, 0))
+    p = HydraulicParams()
+    kv, dpt, p_t = p.valve.flow_coefficient, p.valve.transition_pressure, p.fluid.tank_pressure
+    p_s = up.supply_pressure
+    for j in range(2):
+        pa, pb = up.pressures[j]
+        edge = [orifice_flow(kv, 1.0, dp, dpt)[0] for dp in (p_s - pa, pb - p_t, pa - p_t, p_s - pb)]
+        np.testing.assert_allclose(up.flow_gain[j], edge[:2], rtol=1e-12)  # P->A fills A, B->T drains B
+        np.testing.assert_allclose(down.flow_gain[j], edge[2:], rtol=1e-12)  # A->T drains A, P->B fills B
     np.testing.assert_allclose(0.5 * (up.flow_gain + down.flow_gain), mean.flow_gain)
     assert not np.allclose(up.flow_gain, down.flow_gain)  # the asymmetric cylinder under load
-    with pytest.raises(ValueError, match="direction must be"):
-        operating_point(q0, direction=2)
+    for bad in (2, True):
+        with pytest.raises(ValueError, match="direction must be"):
+            operating_point(q0, direction=bad)
     with pytest.raises(ValueError, match="opening must be within"):
         operating_point(q0, opening=1.5)
     with pytest.raises(ValueError, match="opening must be two finite numbers"):

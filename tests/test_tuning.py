@@ -63,6 +63,9 @@ def test_design_plants_open_the_valve_both_ways_and_damp_the_oil_column():
     assert speeds.shape == (3, 2) and np.all(speeds > 0.3) and np.all(speeds < 3.0)
     plants = design.design_plants(design.POINTS[1], HIP, float(speeds[1, HIP]))
     assert plants.openings[0] > 0 > plants.openings[1]
+    for c0 in plants.openings:  # each opening moves the hip at the design speed, its own way
+        op = operating_point(design.POINTS[1], opening=(c0, 0.0))
+        assert op.piston_velocity[HIP] / op.lever_arm[HIP] == pytest.approx(np.sign(c0) * speeds[1, HIP], rel=1e-6)
 
     def oil_damping(g) -> float:
         poles = np.asarray(g.poles())
@@ -74,10 +77,30 @@ def test_design_plants_open_the_valve_both_ways_and_damp_the_oil_column():
     assert all(oil_damping(p) > 2 * closed for p in plants.flowing)
 
 
+def test_unsettled_steps_fail_and_bad_input_is_named(knee_plants):
+    slow = step_metrics(discretise(knee_plants.flowing[0]), (1e-3, 1e-4, 1e-7))  # far too slow
+    assert slow.rise_time > 1.0 and not slow.meets(Specification())
+    with pytest.raises(ValueError, match="bounds must be three"):
+        tune(list(knee_plants.flowing), bounds=((1e-3, 1.0), (1e-4, 1.0)))
+    with pytest.raises(ValueError, match="bounds must be three"):
+        tune(list(knee_plants.flowing), bounds=((1e-3, np.inf), (1e-4, 1.0), (1e-7, 1e-2)))
+    with pytest.raises(ValueError, match="continuous SISO"):
+        tune([discretise(knee_plants.flowing[0])])
+    with pytest.raises(ValueError, match="joint must be"):
+        design.design_plants(design.POINTS[0], 2, 1.0)
+    for speed in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="speed must be"):
+            design.design_plants(design.POINTS[0], HIP, speed)
+    with pytest.raises(ValueError, match="fully open valve"):
+        design.design_plants(design.POINTS[0], HIP, 100.0)
+
+
 def test_specification_is_validated():
     with pytest.raises(ValueError, match="rise_time"):
         Specification(rise_time=0.0)
     with pytest.raises(ValueError, match="settling_time"):
         Specification(settling_time=5.0, horizon=3.0)
+    with pytest.raises(ValueError, match="horizon"):
+        Specification(horizon=float("inf"))
     with pytest.raises(ValueError, match="at least one plant"):
         tune([])
