@@ -102,7 +102,13 @@ def step_metrics(plant_d: control.StateSpace, gains: tuple[float, float, float],
         return StepMetrics(math.inf, math.inf, math.inf, math.inf)
     t = np.arange(0.0, spec.horizon, plant_d.dt)
     response = control.step_response(loop, T=t)
-    info = control.step_info(response.outputs, T=t, SettlingTimeThreshold=0.05, RiseTimeLimits=(0.0, 0.8))
+    # against the true final value (the loop's DC gain, 1 with integral action), not the last sample: slow leakage
+    # modes may still be creeping at the end of the horizon
+    final = float(np.real(loop.dcgain()))
+    if not np.any(response.outputs >= 0.8 * final):  # never reaches 80 % within the horizon (step_info would fail)
+        return StepMetrics(math.inf, math.inf, 0.0, _FastLoop(plant_d, spec).sensitivity(np.asarray(gains)))
+    info = control.step_info(response.outputs, T=t, final_output=final, SettlingTimeThreshold=0.05,
+                             RiseTimeLimits=(0.0, 0.8))
     # step_info gives NaN for a response that has not settled within the horizon: that fails the specification
     rise, settling, overshoot = (float(info[k]) for k in ("RiseTime", "SettlingTime", "Overshoot"))
     return StepMetrics(*(v if math.isfinite(v) else math.inf for v in (rise, settling, overshoot)),
@@ -143,8 +149,8 @@ class _FastLoop:
         c[:n] = self.c
         return a, b, c
 
-    def step(self, gains: np.ndarray) -> np.ndarray | None:
-        """(n,) unit-step response of the angle, or None when the loop is unstable."""
+    def step(self, gains: np.ndarray) -> tuple[np.ndarray, float] | None:
+        """(n,) unit-step response of the angle and its final value, or None when the loop is unstable."""
         a, b, c = self.matrices(gains)
         lam, vec = np.linalg.eig(a)
         if np.max(np.abs(lam)) >= 1.0 - 1e-12:
@@ -152,7 +158,7 @@ class _FastLoop:
         w = (c @ vec) * np.linalg.solve(vec, b)
         # y_k = C (I - A)^-1 (I - A^k) B: x starts at rest and the reference holds from k = 0 (as step_response)
         powers = lam[None, :] ** self.k[:, None]
-        return ((w / (1.0 - lam))[None, :] * (1.0 - powers)).sum(axis=1).real
+        return ((w / (1.0 - lam))[None, :] * (1.0 - powers)).sum(axis=1).real, float(np.sum(w / (1.0 - lam)).real)
 
     def sensitivity(self, gains: np.ndarray) -> float:
         """M_s = max over frequency of |1 / (1 + C G)|."""
@@ -162,10 +168,9 @@ class _FastLoop:
         return float(np.max(np.abs(1.0 / (1.0 + c * self.g))))
 
 
-def fast_metrics(y: np.ndarray, ts: float) -> tuple[float, float, float]:
-    """(rise 0-80 % s, settling 5 % s, overshoot %) of a step response sampled every ``ts`` from t = 0, as
-    python-control's ``step_info`` defines them."""
-    final = y[-1]
+def fast_metrics(y: np.ndarray, ts: float, final: float) -> tuple[float, float, float]:
+    """(rise 0-80 % s, settling 5 % s, overshoot %) of a step response sampled every ``ts`` from t = 0 with final
+    value ``final``, as python-control's ``step_info`` defines them."""
     if not (math.isfinite(final) and final > 0):
         return math.inf, math.inf, math.inf
     above = np.nonzero(y >= 0.8 * final)[0]
@@ -216,10 +221,10 @@ def tune(plants: list[control.TransferFunction | control.StateSpace], *, spec: S
         gains = 10.0**x
         worst, ms = 0.0, 0.0
         for loop in loops:
-            y = loop.step(gains)
-            if y is None:
+            step = loop.step(gains)
+            if step is None:
                 return 1e3
-            worst = max(worst, spec.ratios(*fast_metrics(y, loop.ts)))
+            worst = max(worst, spec.ratios(*fast_metrics(*step[:1], loop.ts, step[1])))
             ms = max(ms, loop.sensitivity(gains))
         # feasible designs (cost < 10) rank by robustness; 1 % of margin covers the fast metrics' sampling
         return 10.0 + worst if worst > 0.99 else ms

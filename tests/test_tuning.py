@@ -27,8 +27,11 @@ def test_fast_loop_matches_python_control(knee_plants):
     fast = _FastLoop(plant, spec)
     t = np.arange(0.0, spec.horizon, 1e-3)
     reference = control.step_response(closed_loop(plant, gains), T=t).outputs
-    np.testing.assert_allclose(fast.step(np.array(gains)), reference, atol=1e-9)
-    rise, settling, overshoot = fast_metrics(fast.step(np.array(gains)), 1e-3)
+    y, final = fast.step(np.array(gains))
+    np.testing.assert_allclose(y, reference, atol=1e-9)
+    assert final == pytest.approx(float(np.real(closed_loop(plant, gains).dcgain())), rel=1e-9)
+    assert final == pytest.approx(1.0, rel=1e-9)  # integral action: no steady-state error
+    rise, settling, overshoot = fast_metrics(y, 1e-3, final)
     info = step_metrics(plant, gains)
     assert rise == pytest.approx(info.rise_time, abs=1.5e-3)
     assert settling == pytest.approx(info.settling_time, abs=1.5e-3)
