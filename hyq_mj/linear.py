@@ -140,8 +140,7 @@ def operating_point(q: np.ndarray, *, opening: float | tuple[float, float] = 0.0
         pressures[j], velocity[j] = _flowing(c0[j], pressures[j], force[j], damping, p_s, p)
         force[j] += damping * velocity[j]
         pa, pb = pressures[j]
-        # the pressure drops over the edges that chambers A and B see in this direction
-        drop_a, drop_b = (p_s - pa, pb - p_t) if c0[j] > 0 else (pa - p_t, p_s - pb)
+        drop_a, drop_b = _drops(c0[j], pa, pb, p_s, p_t)
         a = abs(c0[j])
         (q_a, g_a), (q_b, g_b) = _edge(kv, a, drop_a, p), _edge(kv, a, drop_b, p)
         flow_gain[j] = (q_a / a, q_b / a)
@@ -170,6 +169,12 @@ def _edge(kv: float, opening: float, dp: float, p: HydraulicParams) -> tuple[flo
     return orifice_flow(kv, opening, dp, p.valve.transition_pressure)
 
 
+def _drops(c0: float, pa: float, pb: float, p_s: float, p_t: float) -> tuple[float, float]:
+    """Pressure drops (Pa) over the metering edges that chambers A and B see with the valve open by ``c0``: P->A and
+    B->T for c0 > 0, A->T and P->B for c0 < 0."""
+    return (p_s - pa, pb - p_t) if c0 > 0 else (pa - p_t, p_s - pb)
+
+
 def _flowing(c0: float, rest: np.ndarray, holding: float, damping: float, p_s: float,
              p: HydraulicParams) -> tuple[np.ndarray, float]:
     """Chamber pressures (2,) Pa and piston speed m/s of a cylinder moving steadily with the valve open by ``c0``:
@@ -183,10 +188,9 @@ def _flowing(c0: float, rest: np.ndarray, holding: float, damping: float, p_s: f
 
     def residual(x: np.ndarray) -> np.ndarray:
         pa, pb, v = x[0] * 1e6, x[1] * 1e6, x[2] * speed
-        if c0 > 0:
-            qa, qb = _edge(kv, a, p_s - pa, p)[0], -_edge(kv, a, pb - p_t, p)[0]
-        else:
-            qa, qb = -_edge(kv, a, pa - p_t, p)[0], _edge(kv, a, p_s - pb, p)[0]
+        drop_a, drop_b = _drops(c0, pa, pb, p_s, p_t)
+        sign = math.copysign(1.0, c0)  # c0 > 0 fills A and drains B; c0 < 0 the other way
+        qa, qb = sign * _edge(kv, a, drop_a, p)[0], -sign * _edge(kv, a, drop_b, p)[0]
         qa += g * (p_s - pa) - g * (pa - p_t) - c_cp * (pa - pb)
         qb += g * (p_s - pb) - g * (pb - p_t) + c_cp * (pa - pb)
         return np.array([(qa - a1 * v) / flow, (qb + a2 * v) / flow,
