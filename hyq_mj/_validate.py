@@ -10,7 +10,7 @@ def _name(record: object, field: str) -> str:
     return f"{type(record).__name__}.{field}"
 
 
-def _number(value: object) -> bool:
+def number(value: object) -> bool:
     """A real number (Python or numpy), not a bool."""
     return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(float(value))
 
@@ -18,21 +18,21 @@ def _number(value: object) -> bool:
 def positive(record: object, field: str, unit: str) -> None:
     """Raise ``ValueError`` unless ``record.field`` is a finite number > 0."""
     value = getattr(record, field)
-    if not (_number(value) and value > 0):
+    if not (number(value) and value > 0):
         raise ValueError(f"{_name(record, field)} must be a finite number > 0 {unit}, got {value!r}")
 
 
 def non_negative(record: object, field: str, unit: str) -> None:
     """Raise ``ValueError`` unless ``record.field`` is a finite number >= 0."""
     value = getattr(record, field)
-    if not (_number(value) and value >= 0):
+    if not (number(value) and value >= 0):
         raise ValueError(f"{_name(record, field)} must be a finite number >= 0 {unit}, got {value!r}")
 
 
 def in_range(record: object, field: str, low: float, high: float, unit: str) -> None:
     """Raise ``ValueError`` unless ``low <= record.field < high``."""
     value = getattr(record, field)
-    if not (_number(value) and low <= value < high):
+    if not (number(value) and low <= value < high):
         raise ValueError(f"{_name(record, field)} must lie in [{low}, {high}) {unit}, got {value!r}")
 
 

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 import control
 import numpy as np
 
+from hyq_mj import _validate
 from hyq_mj.control.paper import CLASSIC, scaled_table
 from hyq_mj.control.pid import DigitalPID, PIDGains
 from hyq_mj.experiment import SINE_CENTRE, sine_tracking
@@ -66,9 +66,9 @@ def command_step(q0: np.ndarray, joint: int, opening: float, *, duration: float 
     ``duration`` s, on the simulator and on the linear model."""
     if joint not in (0, 1):
         raise ValueError(f"joint must be 0 (hip) or 1 (knee), got {joint!r}")
-    if not (_real(opening) and 0 < abs(opening) <= 1):
+    if not (_validate.number(opening) and 0 < abs(opening) <= 1):
         raise ValueError(f"opening must be a number with 0 < |opening| <= 1 (normalised), got {opening!r}")
-    if not (_real(duration) and 10 * CONTROL_TIMESTEP <= duration <= 600.0):
+    if not (_validate.number(duration) and 10 * CONTROL_TIMESTEP <= duration <= 600.0):
         raise ValueError(f"duration must be a number of seconds from 0.01 to 600, got {duration!r}")
     opening, duration = float(opening), float(duration)
     sim = Simulator("fixed", params)
@@ -116,9 +116,9 @@ def step_opening(q0: np.ndarray, joint: int, travel: float, *, duration: float =
     """
     if joint not in (0, 1):
         raise ValueError(f"joint must be 0 (hip) or 1 (knee), got {joint!r}")
-    if not (_real(travel) and 0 < travel < math.pi):
+    if not (_validate.number(travel) and 0 < travel < math.pi):
         raise ValueError(f"travel must be a number of radians in (0, π), got {travel!r}")
-    if not (_real(duration) and 10 * CONTROL_TIMESTEP <= duration <= 600.0):
+    if not (_validate.number(duration) and 10 * CONTROL_TIMESTEP <= duration <= 600.0):
         raise ValueError(f"duration must be a number of seconds from 0.01 to 600, got {duration!r}")
     room = JOINT_RANGE[joint] - np.asarray(q0)[joint]  # (down, up), rad
     angle_sign = 1.0 if abs(room[1]) >= abs(room[0]) else -1.0
@@ -132,11 +132,6 @@ def step_opening(q0: np.ndarray, joint: int, travel: float, *, duration: float =
     if opening > 1.0:
         raise ValueError(f"a travel of {travel!r} rad in {duration!r} s needs the valve {opening:.2f} times fully open")
     return float(sign * opening)
-
-
-def _real(value: object) -> bool:
-    """A finite real number (NumPy scalars included), not a bool."""
-    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)) and math.isfinite(value)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -12,13 +12,12 @@ valve too, and the README reports what happens there.
 from __future__ import annotations
 
 import dataclasses
-import math
-import numbers
 
 import control
 import numpy as np
 import scipy.optimize
 
+from hyq_mj import _validate
 from hyq_mj.control.paper import OPERATING_POINTS
 from hyq_mj.conventions import model_from_paper
 from hyq_mj.hydraulics.params import HydraulicParams
@@ -70,7 +69,7 @@ def design_plants(q: np.ndarray, joint: int, speed: float, *, params: HydraulicP
     """
     if joint not in (0, 1):
         raise ValueError(f"joint must be 0 (hip) or 1 (knee), got {joint!r}")
-    if not (isinstance(speed, numbers.Real) and math.isfinite(speed) and speed > 0):
+    if not (_validate.number(speed) and speed > 0):
         raise ValueError(f"speed must be a finite number > 0 rad/s, got {speed!r}")
     rest = operating_point(q, params=params)
     polarity = float(np.sign(rest.lever_arm[joint]))

@@ -52,12 +52,6 @@ def gain_rows(tuned: tuple[PIDGains, ...]) -> str:
     return "\n".join(rows)
 
 
-def scaled(g: PIDGains) -> PIDGains:
-    """The paper's scale factors (0.30 hip, 0.80 knee) applied to gains on the normalised command."""
-    f = np.asarray(SCALE)
-    return PIDGains(kp=tuple(np.multiply(g.kp, f)), ki=tuple(np.multiply(g.ki, f)), kd=tuple(np.multiply(g.kd, f)))
-
-
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.maxiter < 1:
@@ -128,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
 
     print("\nwalking cycle on the simulator with the tuned gains, last of 2 cycles, IAE deg·s / ISE deg²·s")
     doc["walking"] = {}
-    for label, table in (("as tuned", tuned), ("times the paper's scale factors", tuple(scaled(g) for g in tuned))):
+    for label, table in (("as tuned", tuned), ("times the paper's scale factors", tuple(g.scaled(SCALE) for g in tuned))):
         runs = {"pid": walking("pid", pid_gains=table[CLASSIC]),
                 "gain_scheduled": walking("gain_scheduled", workspaces=Workspaces.paper(table))}
         doc["walking"][label] = {n: {j: r.metrics[j].as_dict() for j in ("hip", "knee")} for n, r in runs.items()}

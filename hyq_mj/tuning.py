@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 import warnings
 
 import control
@@ -211,7 +210,7 @@ def tune(plants: list[control.TransferFunction | control.StateSpace], *, spec: S
         if not (isinstance(g, (control.TransferFunction, control.StateSpace)) and g.ninputs == g.noutputs == 1
                 and g.isctime()):
             raise ValueError(f"plants must be continuous SISO python-control systems, got {g!r}")
-    if len(bounds) != 3 or not all(len(b) == 2 and all(isinstance(v, numbers.Real) and math.isfinite(v) for v in b)
+    if len(bounds) != 3 or not all(len(b) == 2 and all(_validate.number(v) for v in b)
                                    and 0 < b[0] < b[1] for b in bounds):
         raise ValueError(f"bounds must be three (low, high) pairs for kp, ki, kd with 0 < low < high, finite, "
                          f"got {bounds!r}")

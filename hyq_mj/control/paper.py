@@ -37,9 +37,7 @@ TABLE_3 = {
 
 def normalised(gains: PIDGains, scale: tuple[float, float] = (1.0, 1.0)) -> PIDGains:
     """Gains in volts (V/rad ...) times ``scale`` per joint, as gains on the normalised command (1/rad ...)."""
-    f = np.asarray(scale, dtype=float) / FULL_SCALE
-    return PIDGains(kp=tuple(np.multiply(gains.kp, f)), ki=tuple(np.multiply(gains.ki, f)),
-                    kd=tuple(np.multiply(gains.kd, f)))
+    return gains.scaled(np.asarray(scale, dtype=float) / FULL_SCALE)
 
 
 def scaled_table() -> tuple[PIDGains, ...]:

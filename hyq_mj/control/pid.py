@@ -33,6 +33,12 @@ class PIDGains:
                 raise ValueError(f"PIDGains.{name} must be >= 0 (hip, knee), got {getattr(self, name)!r}")
             object.__setattr__(self, name, value)
 
+    def scaled(self, factors: tuple[float, float]) -> "PIDGains":
+        """All three gains of each joint times its factor (hip, knee)."""
+        f = np.asarray(factors, dtype=float)
+        return PIDGains(kp=tuple(np.multiply(self.kp, f)), ki=tuple(np.multiply(self.ki, f)),
+                        kd=tuple(np.multiply(self.kd, f)))
+
 
 class DigitalPID:
     """``u_k = P_k + I_k + D_k`` with (eq. 17-19)
