@@ -18,6 +18,7 @@ import numpy as np
 from hyq_mj import _validate
 from hyq_mj.control.paper import CLASSIC, scaled_table
 from hyq_mj.control.pid import DigitalPID, PIDGains
+from hyq_mj.engine import rollout
 from hyq_mj.experiment import SINE_CENTRE, sine_tracking
 from hyq_mj.geometry import JOINT_RANGE
 from hyq_mj.hydraulics.params import HydraulicParams
@@ -73,20 +74,18 @@ def command_step(q0: np.ndarray, joint: int, opening: float, *, duration: float 
     opening, duration = float(opening), float(duration)
     sim = Simulator("fixed", params)
     sim.reset(q0)
-    positive, negative = sim.params.valve.overlaps
+    positive, negative = sim.params.valves[joint].overlaps
     edge = positive if opening > 0 else -negative
-    u = np.zeros(2)
     n_approach = int(round(APPROACH / CONTROL_TIMESTEP))
-    for k in range(n_approach):  # bring the spool to the edge of the overlap without overshooting it
-        u[joint] = edge * (1.0 - 1e-5) * min(1.0, (k + 1) / (0.6 * n_approach))
-        sim.step(u)
-    start = sim.q
-    u[joint] = edge + np.sign(opening) * (1.0 - abs(edge)) * abs(opening)
     n = int(round(duration / CONTROL_TIMESTEP))
-    nonlinear = np.empty(n)
-    for k in range(n):
-        sim.step(u)
-        nonlinear[k] = sim.q[joint] - start[joint]
+    u = np.zeros((n_approach + n, 2))
+    # bring the spool to the edge of the overlap without overshooting it, then open it
+    u[:n_approach, joint] = edge * (1.0 - 1e-5) * np.minimum(1.0, (np.arange(n_approach) + 1) / (0.6 * n_approach))
+    u[n_approach:, joint] = edge + np.sign(opening) * (1.0 - abs(edge)) * abs(opening)
+    traj = rollout.rollout(u, engine=sim.engine, reset=False)
+    at_edge = n_approach - 1
+    start = traj.q[0, at_edge]
+    nonlinear = traj.q[0, n_approach:, joint] - start[joint]
     # the linear model about the middle of the step: the leg passing ``start`` with the valve open by half the
     # step; the step starts from the rest state's deviation from that point and adds the other half
     half = np.zeros(2)
@@ -94,9 +93,9 @@ def command_step(q0: np.ndarray, joint: int, opening: float, *, duration: float 
     op = operating_point(start, opening=tuple(half), params=params)
     x0 = np.zeros(len(STATE_NAMES))
     x0[2 * joint] = -half[joint]
-    x0[4:8] = (sim.pressures - op.pressures).ravel()
+    x0[4:8] = (traj.pressures[0, at_edge] - op.pressures).ravel()
     speed = op.piston_velocity / op.lever_arm  # rad/s of the operating point
-    x0[10:12] = sim.dq - speed
+    x0[10:12] = traj.dq[0, at_edge] - speed
     time = (np.arange(n) + 1) * CONTROL_TIMESTEP
     t = np.concatenate([[0.0], time])
     inputs = np.zeros((2, n + 1))

@@ -14,6 +14,8 @@ import numpy as np
 
 from hyq_mj.control.pid import PIDGains
 from hyq_mj.control.position import PositionController
+from hyq_mj.engine import rollout
+from hyq_mj.engine.trajectory import Trajectory
 from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
 from hyq_mj.verification import DEADBAND_WIDTH, HOME, TRACKING_GAINS
 
@@ -37,24 +39,29 @@ def main(argv: list[str] | None = None) -> int:
     controller = PositionController(sim, TRACKING_GAINS, deadband_width=DEADBAND_WIDTH)
     gains: PIDGains = controller.pid.gains
     print(f"hyq_mj: HyQ leg, scene '{args.scene}', 1 kHz; PID kp={gains.kp} 1/rad (x10 V) with overlap compensation")
+    print("angles in the model convention: hip 0° with the femur straight down, positive swinging back; knee 0° with "
+          "the leg straight, positive flexing (the paper's are offset: see hyq_mj.conventions)")
     print(f"{'t s':>5} {'hip deg':>8} {'ref':>6} {'knee deg':>9} {'ref':>6} {'hip pA/pB MPa':>14} {'knee pA/pB MPa':>15} "
           f"{'pS MPa':>7} {'spool':>12} {'force N':>13} {'torque N·m':>13}")
     n = int(round((2 * HOLD + TRAVEL) / CONTROL_TIMESTEP))
-    errors = np.empty((n, 2))
     start = time.perf_counter()
     first = 0.0
-    for k in range(n):
-        r = reference(sim.time)
-        sim.step(controller(r, sim.q))
-        errors[k] = reference(sim.time) - sim.q
-        if k == 0:
+
+    def policy(k: int, measured: Trajectory) -> np.ndarray:
+        nonlocal first
+        if k == 1:
             first = time.perf_counter() - start  # includes compiling the kernel on a first run
-        if (k + 1) % 100 == 0:
-            q, rd, p = np.degrees(sim.q), np.degrees(reference(sim.time)), sim.pressures / 1e6
-            print(f"{sim.time:5.2f} {q[0]:8.2f} {rd[0]:6.1f} {q[1]:9.2f} {rd[1]:6.1f} {p[0, 0]:7.2f}/{p[0, 1]:<6.2f} "
-                  f"{p[1, 0]:8.2f}/{p[1, 1]:<6.2f} {sim.supply_pressure / 1e6:7.2f} "
-                  f"{sim.spool[0]:6.3f} {sim.spool[1]:6.3f} {sim.cylinder_force[0]:6.0f}{sim.cylinder_force[1]:7.0f} "
-                  f"{sim.joint_torque[0]:6.1f}{sim.joint_torque[1]:7.1f}")
+        return controller(reference(measured.time[0, -1]), measured.q[0, -1])
+
+    def report(_: int) -> None:  # every 100 steps, from the live read-outs
+        q, rd, p = np.degrees(sim.q), np.degrees(reference(sim.time)), sim.pressures / 1e6
+        print(f"{sim.time:5.2f} {q[0]:8.2f} {rd[0]:6.1f} {q[1]:9.2f} {rd[1]:6.1f} {p[0, 0]:7.2f}/{p[0, 1]:<6.2f} "
+              f"{p[1, 0]:8.2f}/{p[1, 1]:<6.2f} {sim.supply_pressure / 1e6:7.2f} "
+              f"{sim.spool[0]:6.3f} {sim.spool[1]:6.3f} {sim.cylinder_force[0]:6.0f}{sim.cylinder_force[1]:7.0f} "
+              f"{sim.joint_torque[0]:6.1f}{sim.joint_torque[1]:7.1f}")
+
+    traj = rollout.closed_loop(policy, n, engine=sim.engine, reset=False, progress=report)
+    errors = np.array([reference(t) for t in traj.time[0]]) - traj.q[0]
     wall = time.perf_counter() - start
     if first > 0.2:
         print(f"(the first step took {first:.1f} s: numba compiled the hydraulic kernel; later runs use its cache)")

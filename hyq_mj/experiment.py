@@ -13,6 +13,8 @@ from hyq_mj.control.pid import PIDGains
 from hyq_mj.control.position import PositionController
 from hyq_mj.control.scheduling import Workspaces
 from hyq_mj.conventions import model_from_paper
+from hyq_mj.engine import rollout
+from hyq_mj.engine.trajectory import Trajectory
 from hyq_mj.metrics import Criteria, criteria
 from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
 from hyq_mj.trajectory import CycloidGait
@@ -82,23 +84,22 @@ def closed_loop(
     q0 = sim.q
     controller.reset(refs[0])
     scheduler = controller.scheduler
-    q, u = np.empty((n, 2)), np.empty((n, 2))
-    p, ps = np.empty((n, 2, 2)), np.empty(n)
-    qpos, force = np.empty((n, sim.model.nq)), np.empty((n, 2))
     ws = np.empty((n, 2), dtype=int) if scheduler is not None else None
     start = n - int(round(window / CONTROL_TIMESTEP))
     counted = np.zeros((2, 2), dtype=int)
-    for k in range(n):
+
+    def policy(k: int, measured: Trajectory) -> np.ndarray:
+        nonlocal counted
         if k == start and scheduler is not None:
             counted = scheduler.switches.copy()
-        u[k] = controller(refs[k], sim.q)
-        sim.step(u[k])
-        q[k], p[k], ps[k] = sim.q, sim.pressures, sim.supply_pressure
-        qpos[k], force[k] = sim.data.qpos, sim.hydraulic_force
+        u = controller(refs[k], measured.q[0, -1])
         if ws is not None:
             ws[k] = scheduler.current
-        if progress is not None and (k + 1) % 100 == 0:
-            progress(100)
+        return u
+
+    traj = rollout.closed_loop(policy, n, engine=sim.engine, reset=False, progress=progress)
+    q, u, p, ps = traj.q[0], traj.command[0], traj.pressures[0], traj.supply_pressure[0]
+    qpos, force = traj.qpos[0], traj.hydraulic_force[0]
     # the window covers one period exactly: from the sample at its start (the initial state when it is the whole run)
     t_all = np.concatenate([[0.0], time])
     e_all = np.concatenate([refs[:1] - q0, refs[1:] - q])

@@ -124,28 +124,29 @@ def operating_point(q: np.ndarray, *, opening: float | tuple[float, float] = 0.0
         slope[j] = (arms[0] - arms[1]) / (2 * h)
     mujoco.mj_forward(m, d)
     p_s, p_t = sim.supply_pressure, p.fluid.tank_pressure
-    kv, g = p.valve.flow_coefficient, p.valve.leakage_conductance
     joint_damping = m.dof_damping[idx.dof].copy()
     pressures, velocity = sim.pressures.copy(), np.zeros(2)
     force = sim.hydraulic_force.copy()
-    flow_gain, flow_pressure = np.empty((2, 2)), np.full((2, 2), 2.0 * g)
+    flow_gain = np.empty((2, 2))
+    flow_pressure = np.array([[2.0 * v.leakage_conductance] * 2 for v in p.valves])
     for j in range(2):
+        kv = p.valves[j].flow_coefficient
         if c0[j] == 0.0:  # closed: leakage only; the gains of one direction's edges, or both averaged
             pa, pb = pressures[j]
-            positive = np.array([_edge(kv, 1.0, p_s - pa, p)[0], _edge(kv, 1.0, pb - p_t, p)[0]])
-            negative = np.array([_edge(kv, 1.0, pa - p_t, p)[0], _edge(kv, 1.0, p_s - pb, p)[0]])
+            positive = np.array([_edge(kv, 1.0, p_s - pa, p, j)[0], _edge(kv, 1.0, pb - p_t, p, j)[0]])
+            negative = np.array([_edge(kv, 1.0, pa - p_t, p, j)[0], _edge(kv, 1.0, p_s - pb, p, j)[0]])
             flow_gain[j] = {1: positive, -1: negative, 0: 0.5 * (positive + negative)}[direction]
             continue
-        damping = p.friction.viscous + joint_damping[j] / arm0[j] ** 2  # N·s/m at the piston
-        pressures[j], velocity[j] = _flowing(c0[j], pressures[j], force[j], damping, p_s, p)
+        damping = p.frictions[j].viscous + joint_damping[j] / arm0[j] ** 2  # N·s/m at the piston
+        pressures[j], velocity[j] = _flowing(c0[j], pressures[j], force[j], damping, p_s, p, j)
         force[j] += damping * velocity[j]
         pa, pb = pressures[j]
         drop_a, drop_b = _drops(c0[j], pa, pb, p_s, p_t)
         a = abs(c0[j])
-        (q_a, g_a), (q_b, g_b) = _edge(kv, a, drop_a, p), _edge(kv, a, drop_b, p)
+        (q_a, g_a), (q_b, g_b) = _edge(kv, a, drop_a, p, j), _edge(kv, a, drop_b, p, j)
         flow_gain[j] = (q_a / a, q_b / a)
         flow_pressure[j] += (g_a, g_b)
-    volumes = np.array([p.cylinder.chamber_volumes(x) for x in sim.piston_position])
+    volumes = np.array([c.chamber_volumes(x) for c, x in zip(p.cylinders, sim.piston_position)])
     return OperatingPoint(
         q=np.asarray(q, dtype=float).copy(),
         opening=c0,
@@ -164,9 +165,9 @@ def operating_point(q: np.ndarray, *, opening: float | tuple[float, float] = 0.0
     )
 
 
-def _edge(kv: float, opening: float, dp: float, p: HydraulicParams) -> tuple[float, float]:
+def _edge(kv: float, opening: float, dp: float, p: HydraulicParams, joint: int) -> tuple[float, float]:
     """Flow (m³/s) through one metering edge open by ``opening`` and its derivative in the pressure drop (m³/(s·Pa))."""
-    return orifice_flow(kv, opening, dp, p.valve.transition_pressure)
+    return orifice_flow(kv, opening, dp, p.valves[joint].transition_pressure)
 
 
 def _drops(c0: float, pa: float, pb: float, p_s: float, p_t: float) -> tuple[float, float]:
@@ -176,11 +177,12 @@ def _drops(c0: float, pa: float, pb: float, p_s: float, p_t: float) -> tuple[flo
 
 
 def _flowing(c0: float, rest: np.ndarray, holding: float, damping: float, p_s: float,
-             p: HydraulicParams) -> tuple[np.ndarray, float]:
+             p: HydraulicParams, joint: int) -> tuple[np.ndarray, float]:
     """Chamber pressures (2,) Pa and piston speed m/s of a cylinder moving steadily with the valve open by ``c0``:
     the flows of eq. 8-9 (with leakage) equal the swept ones, and the force equals ``holding + damping · v``."""
-    cyl, p_t, kv = p.cylinder, p.fluid.tank_pressure, p.valve.flow_coefficient
-    a1, a2, g, c_cp = cyl.piston_area, cyl.ring_area, p.valve.leakage_conductance, cyl.cross_leakage
+    cyl, valve, p_t = p.cylinders[joint], p.valves[joint], p.fluid.tank_pressure
+    kv, a1, a2, g, c_cp = valve.flow_coefficient, cyl.piston_area, cyl.ring_area, valve.leakage_conductance, \
+        cyl.cross_leakage
     a = abs(c0)
 
     flow = a * kv * math.sqrt(p_s)  # m³/s: the scale of the flows
@@ -190,7 +192,7 @@ def _flowing(c0: float, rest: np.ndarray, holding: float, damping: float, p_s: f
         pa, pb, v = x[0] * 1e6, x[1] * 1e6, x[2] * speed
         drop_a, drop_b = _drops(c0, pa, pb, p_s, p_t)
         sign = math.copysign(1.0, c0)  # c0 > 0 fills A and drains B; c0 < 0 the other way
-        qa, qb = sign * _edge(kv, a, drop_a, p)[0], -sign * _edge(kv, a, drop_b, p)[0]
+        qa, qb = sign * _edge(kv, a, drop_a, p, joint)[0], -sign * _edge(kv, a, drop_b, p, joint)[0]
         qa += g * (p_s - pa) - g * (pa - p_t) - c_cp * (pa - pb)
         qb += g * (p_s - pb) - g * (pb - p_t) + c_cp * (pa - pb)
         return np.array([(qa - a1 * v) / flow, (qb + a2 * v) / flow,
@@ -211,14 +213,13 @@ def state_space(op: OperatingPoint, *, params: HydraulicParams | None = None, vi
     ``viscous=False`` drops the seal's viscous friction: the paper's first, undamped form (§4.1).
     """
     p = params or HydraulicParams()
-    a1, a2 = p.cylinder.piston_area, p.cylinder.ring_area
-    beta, c_cp = p.fluid.bulk_modulus, p.cylinder.cross_leakage
-    w = 2 * math.pi * p.valve.spool_frequency
-    zeta = p.valve.spool_damping
+    beta = p.fluid.bulk_modulus
     a = np.zeros((12, 12))
     b = np.zeros((12, 2))
     for j in range(2):
         z, dz, pa, pb, q, dq = 2 * j, 2 * j + 1, 4 + 2 * j, 5 + 2 * j, 8 + j, 10 + j
+        a1, a2, c_cp = p.cylinders[j].piston_area, p.cylinders[j].ring_area, p.cylinders[j].cross_leakage
+        w, zeta = 2 * math.pi * p.valves[j].spool_frequency, p.valves[j].spool_damping
         a[z, dz] = 1.0
         a[dz, z], a[dz, dz], b[dz, j] = -w * w, -2 * zeta * w, w * w
         ca, cb = beta / op.volumes[j, 0], beta / op.volumes[j, 1]
@@ -231,9 +232,10 @@ def state_space(op: OperatingPoint, *, params: HydraulicParams | None = None, vi
     m_inv = np.linalg.inv(op.mass_matrix)
     torque_p = np.zeros((2, 4))  # torque per pressure deviation
     for j in range(2):
-        torque_p[j, 2 * j], torque_p[j, 2 * j + 1] = op.lever_arm[j] * a1, -op.lever_arm[j] * a2
+        torque_p[j, 2 * j] = op.lever_arm[j] * p.cylinders[j].piston_area
+        torque_p[j, 2 * j + 1] = -op.lever_arm[j] * p.cylinders[j].ring_area
     stiffness = op.gravity_stiffness - np.diag(op.lever_arm_slope * op.force)
-    seal = p.friction.viscous if viscous else 0.0
+    seal = np.array([f.viscous for f in p.frictions]) if viscous else 0.0
     damping = np.diag(seal * op.lever_arm**2 + op.joint_damping)
     a[10:12, 4:8] = m_inv @ torque_p
     a[10:12, 8:10] = -m_inv @ stiffness

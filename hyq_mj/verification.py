@@ -10,6 +10,7 @@ import numpy as np
 
 from hyq_mj.control.pid import PIDGains
 from hyq_mj.control.position import PositionController
+from hyq_mj.engine import rollout
 from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
 
 HOME = np.radians([-30.0, 60.0])  # rad: the posture both scenarios start from and move around
@@ -30,14 +31,12 @@ class Trace:
     supply_pressure: np.ndarray
 
 
-def record(sim: Simulator, policy: Callable[[Simulator], np.ndarray], duration: float) -> Trace:
-    """Run ``policy(sim) -> u`` for ``duration`` seconds from the current state, recording every step."""
+def record(sim: Simulator, policy: Callable[[float, np.ndarray], np.ndarray], duration: float) -> Trace:
+    """Run ``policy(t, q) -> u`` (time s, angles rad) for ``duration`` seconds from the current state, recording
+    every step."""
     n = int(round(duration / CONTROL_TIMESTEP))
-    time, q, p, ps = np.empty(n), np.empty((n, 2)), np.empty((n, 2, 2)), np.empty(n)
-    for k in range(n):
-        sim.step(policy(sim))
-        time[k], q[k], p[k], ps[k] = sim.time, sim.q, sim.pressures, sim.supply_pressure
-    return Trace(time, q, p, ps)
+    traj = rollout.closed_loop(lambda k, m: policy(m.time[0, -1], m.q[0, -1]), n, engine=sim.engine, reset=False)
+    return Trace(traj.time[0], traj.q[0], traj.pressures[0], traj.supply_pressure[0])
 
 
 def sine_reference(t: float) -> np.ndarray:
@@ -50,7 +49,7 @@ def closed_loop_sine(sim: Simulator, duration: float = 3.0) -> Trace:
     """Closed-loop tracking of ``sine_reference`` under a PID with overlap compensation on both joints."""
     sim.reset(HOME)
     controller = PositionController(sim, TRACKING_GAINS, deadband_width=DEADBAND_WIDTH)
-    return record(sim, lambda s: controller(sine_reference(s.time), s.q), duration)
+    return record(sim, lambda t, q: controller(sine_reference(t), q), duration)
 
 
 def open_loop_command(t: float) -> np.ndarray:
@@ -62,7 +61,7 @@ def open_loop_command(t: float) -> np.ndarray:
 def open_loop(sim: Simulator, duration: float = 2.0) -> Trace:
     """Open-loop smooth valve commands from ``HOME``."""
     sim.reset(HOME)
-    return record(sim, lambda s: open_loop_command(s.time), duration)
+    return record(sim, lambda t, q: open_loop_command(t), duration)
 
 
 def nrmse(value: np.ndarray, reference: np.ndarray) -> np.ndarray:

@@ -9,7 +9,7 @@ import pytest
 
 from hyq_mj import FluidParams, FrictionParams, HydraulicParams, Simulator
 from hyq_mj.batch import BatchSimulator
-from hyq_mj.effects import Payload
+from hyq_mj.engine.effects import PayloadMass as Payload
 
 
 def _variants() -> tuple[list[HydraulicParams], np.ndarray]:
@@ -89,7 +89,7 @@ def test_bad_batch_arguments():
     with pytest.raises(ValueError, match="nthread"):
         BatchSimulator(nsim=2, nthread=1.5)
     batch = BatchSimulator(nsim=2, nthread=1)
-    with pytest.raises(ValueError, match=r"q must be finite, of shape \(2,\) or \(2, 2\)"):
+    with pytest.raises(ValueError, match=r"q must be finite numbers of shape \(2,\) or \(2, 2\)"):
         batch.reset(np.zeros((2, 1)))
-    with pytest.raises(ValueError, match="q of simulation 1"):
+    with pytest.raises(ValueError, match=r"q\[1\] \(knee\) of row 1"):
         batch.reset(np.radians([[-30.0, 60.0], [-30.0, 0.0]]))

@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from hyq_mj import HydraulicParams
-from hyq_mj.hydraulics import layout as L
-from hyq_mj.hydraulics.kernel import hydraulic_step
+from hyq_mj.engine import layout as L
+from hyq_mj.engine.kernel import hydraulic_step
+from hyq_mj.engine.pack import pack
 
 CLOSED = np.array([0.27665, 0.27675])
 X_MID = 0.035
@@ -20,7 +21,7 @@ X_MID = 0.035
 
 def rig(params: HydraulicParams, *, n_sub: int = 1, h: float = 1e-3):
     """A kernel with both pistons held at mid-stroke (load ports effectively blocked)."""
-    packed = params.pack(closed_lengths=CLOSED, substep=h / n_sub)[None]
+    packed = pack(params, closed_lengths=CLOSED, substep=h / n_sub)[None]
     state = np.zeros((1, L.STATE_SIZE))
     for j in range(2):
         state[0, j * L.JOINT_STATE + L.PA] = 8e6
@@ -29,10 +30,10 @@ def rig(params: HydraulicParams, *, n_sub: int = 1, h: float = 1e-3):
     state[0, L.PS] = params.supply.cracking_pressure
     lengths = (CLOSED + X_MID)[None].copy()
     outs = np.zeros((1, 2)), np.zeros((1, 2))
-    zeros = np.zeros((1, 4))
+    warnings = np.zeros((1, 1), dtype=np.int32)
 
     def step(command, lengths=lengths, kernel=hydraulic_step):
-        kernel(state, packed, np.array([command], dtype=float), lengths, zeros, zeros, h, n_sub, *outs)
+        kernel(state, packed, np.array([command], dtype=float), lengths, h, n_sub, *outs, warnings)
 
     return state, step
 

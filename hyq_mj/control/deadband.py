@@ -17,14 +17,18 @@ class InverseDeadband:
     spool chatter, and a band that spreads the opening over a few per cent of ``c`` would make the flow gain steep.
 
     Args:
-      valve: the valve whose overlaps are compensated (use the overlaps you believe, e.g. identified ones).
+      valve: the valve whose overlaps are compensated (use the overlaps you believe, e.g. identified ones), or a
+        (hip, knee) pair, for openings of shape (..., 2).
       width: the band around zero, in units of ``c``, where the command only crosses the overlap.
     """
 
-    def __init__(self, valve: ValveParams, *, width: float = 0.005) -> None:
+    def __init__(self, valve: ValveParams | tuple[ValveParams, ValveParams], *, width: float = 0.005) -> None:
         if not (isinstance(width, (int, float)) and 0 < width < 1):
             raise ValueError(f"InverseDeadband width must be a number in (0, 1), got {width!r}")
-        self.overlap_pos, self.overlap_neg = valve.overlaps
+        if isinstance(valve, ValveParams):
+            self.overlap_pos, self.overlap_neg = valve.overlaps
+        else:  # one valve per joint: openings of shape (..., 2)
+            self.overlap_pos, self.overlap_neg = (np.array(o) for o in zip(*(v.overlaps for v in valve)))
         self.width = float(width)
 
     def __call__(self, c: np.ndarray) -> np.ndarray:

@@ -54,7 +54,7 @@ class PositionController:
             raise TypeError(f"gains must be PIDGains or Workspaces, got {type(gains).__name__}")
         first = gains if self.scheduler is None else gains.gains[1]
         self.pid = DigitalPID(first, sample_time, limit=limit)
-        self.compensate = None if deadband_width is None else InverseDeadband(sim.params.valve, width=deadband_width)
+        self.compensate = None if deadband_width is None else InverseDeadband(sim.params.valves, width=deadband_width)
         self.polarity = sim.polarity
 
     def reset(self, q: np.ndarray | None = None) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 from hyq_mj import _validate
+from hyq_mj._jit import jit
 
 
 @dataclasses.dataclass(frozen=True)
@@ -31,3 +32,21 @@ class FluidParams:
         _validate.positive(self, "tank_pressure", "Pa")
         _validate.positive(self, "vapour_pressure", "Pa")
         _validate.less_than(self, "vapour_pressure", "tank_pressure")
+
+
+@jit
+def entrained_air_bulk_modulus(p: float, beta: float, fraction: float, index: float, p_ref: float) -> float:
+    """Effective bulk modulus, Pa, of oil carrying undissolved air, at absolute pressure ``p`` (Pa).
+
+    Oil (bulk modulus ``beta``) and air bubbles in series: with the air's volume fraction ``fraction`` at the
+    reference pressure ``p_ref`` and the polytropic law ``p V^n = const`` (``index`` n, 1 isothermal to 1.4
+    adiabatic), the air volume per oil volume at ``p`` is ``x = fraction / (1 - fraction) · (p_ref / p)^(1/n)`` and
+
+        β_e = β (1 + x) / (1 + x β / (n p))
+
+    (the series-compliance model of Yu, Chen and Lu, J. Dyn. Sys. 116 (1994) 146, in the form reviewed by
+    Gholizadeh, Burton and Schoenau, Int. J. Fluid Power 12 (2011)). ``fraction = 0`` gives ``beta`` exactly; at
+    low pressure the air dominates and β_e falls by orders of magnitude.
+    """
+    x = fraction / (1.0 - fraction) * (p_ref / p) ** (1.0 / index)
+    return beta * (1.0 + x) / (1.0 + x * beta / (index * p))

@@ -51,3 +51,34 @@ def dry_friction_level(v: float, coulomb: float, static: float, stribeck_velocit
     """
     r = v / stribeck_velocity
     return coulomb + (static - coulomb) * math.exp(-r * r)
+
+
+@jit
+def lugre_step(z: float, v: float, dt: float, sigma0: float, sigma1: float, coulomb: float, static: float,
+               stribeck_velocity: float) -> tuple[float, float]:
+    """One step of the LuGre dynamic friction law at a piston speed ``v`` (m/s) held over ``dt`` (s).
+
+    Canudas de Wit, Olsson, Åström and Lischinsky, IEEE TAC 40 (1995) 419:
+    ``dz/dt = v - σ0 |v| z / g(v)``, ``F = σ0 z + σ1 dz/dt`` with ``g(v)`` the Stribeck curve of
+    ``dry_friction_level`` (the viscous term σ2 v is the seal's viscous friction, integrated by MuJoCo). For ``v``
+    held over the step the bristle equation is linear in ``z`` and is integrated exactly,
+    ``z1 = z0 e^(-a dt) + v (1 - e^(-a dt)) / a`` with ``a = σ0 |v| / g(v)``, so it is stable at any step; ``dz/dt``
+    is the step's mean rate ``(z1 - z0) / dt``.
+
+    Args:
+      z: bristle deflection at the start of the step, m.
+      sigma0: bristle stiffness, N/m; sigma1: bristle damping, N·s/m; coulomb, static: N; stribeck_velocity: m/s.
+
+    Returns:
+      ``(z1, F)``: the deflection at the end of the step (m) and the friction force over it (N), positive in the
+      direction of ``v`` (it opposes the motion).
+    """
+    g = dry_friction_level(abs(v), coulomb, static, stribeck_velocity)
+    a = sigma0 * abs(v) / g
+    ad = a * dt
+    if ad > 1e-12:
+        decay = math.exp(-ad)
+        z1 = z * decay + v * (-math.expm1(-ad)) / a
+    else:
+        z1 = z + v * dt
+    return z1, sigma0 * z1 + sigma1 * (z1 - z) / dt

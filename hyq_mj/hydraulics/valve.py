@@ -31,7 +31,7 @@ class ValveParams:
       overlap: spool overlap as a fraction of the spool travel (JSCE11 §6: 25 %); the valve is closed for
         ``|z| < overlap``.
       overlap_asymmetry: relative difference between the overlaps of the two spool directions (ICRA10 Fig. 4:
-        about 10 %). The positive direction gets ``overlap * (1 + asymmetry/2)``, the negative
+        about 10 %; negative where the negative direction's is the larger). The positive direction gets ``overlap * (1 + asymmetry/2)``, the negative
         ``overlap * (1 - asymmetry/2)``.
       leakage_flow: internal leakage P->T of the centred valve, m³/s, at ``leakage_pressure`` (estimate: 5 cm³/min,
         a fifth of THESIS Table 4.7's bound of 25 cm³/min at 21 MPa; see the model README).
@@ -58,11 +58,11 @@ class ValveParams:
         _validate.positive(self, "spool_frequency", "Hz")
         _validate.positive(self, "spool_damping", "(damping ratio)")
         _validate.in_range(self, "overlap", 0.0, 0.9, "(fraction of spool travel)")
-        _validate.in_range(self, "overlap_asymmetry", 0.0, 1.0, "(relative)")
-        if self.overlap * (1.0 + 0.5 * self.overlap_asymmetry) >= 1.0:
+        _validate.in_range(self, "overlap_asymmetry", -0.999, 1.0, "(relative)")
+        if max(self.overlaps) >= 1.0:
             raise ValueError(
                 f"ValveParams.overlap ({self.overlap!r}) with ValveParams.overlap_asymmetry "
-                f"({self.overlap_asymmetry!r}) puts the positive overlap at or beyond the full spool travel"
+                f"({self.overlap_asymmetry!r}) puts one direction's overlap at or beyond the full spool travel"
             )
         _validate.non_negative(self, "leakage_flow", "m³/s")
         _validate.positive(self, "leakage_pressure", "Pa")

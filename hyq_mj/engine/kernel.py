@@ -26,9 +26,10 @@ from __future__ import annotations
 import numpy as np
 
 from hyq_mj._jit import jit
-from hyq_mj.hydraulics import layout as L
+from hyq_mj.engine import layout as L
 from hyq_mj.hydraulics.cylinder import chamber_volumes, force
-from hyq_mj.hydraulics.friction import dry_friction_level
+from hyq_mj.hydraulics.fluid import entrained_air_bulk_modulus
+from hyq_mj.hydraulics.friction import dry_friction_level, lugre_step
 from hyq_mj.hydraulics.supply import relief_flow
 from hyq_mj.hydraulics.valve import openings, orifice_flow
 
@@ -39,13 +40,12 @@ def hydraulic_step(
     params: np.ndarray,
     command: np.ndarray,
     length: np.ndarray,
-    extra_flow: np.ndarray,
-    extra_conductance: np.ndarray,
     h: float,
     n_sub: int,
     force_out: np.ndarray,
     friction_out: np.ndarray,
-) -> None:
+    warnings: np.ndarray,
+) -> int:
     """Advance the hydraulics of N simulations over one MuJoCo step of ``h`` seconds, in place.
 
     Args:
@@ -53,16 +53,24 @@ def hydraulic_step(
       params: (N, PARAM_SIZE) packed parameters; the spool transition must be for ``h / n_sub``.
       command: (N, 2) valve commands in [-1, 1] (already saturated), held over the step.
       length: (N, 2) cylinder (tendon) lengths at the end of the step, m.
-      extra_flow: (N, 4) extra flows into chambers (hip A, hip B, knee A, knee B), m³/s, from extensions.
-      extra_conductance: (N, 4) their derivatives with respect to the own chamber pressure, m³/(s·Pa) (<= 0 for
-        a stabilising flow such as a leak).
       h: the MuJoCo step, s.
       n_sub: hydraulic sub-steps per MuJoCo step.
       force_out: (N, 2) written with the hydraulic force of each cylinder at the new state, N.
-      friction_out: (N, 2) written with the dry-friction level for the next step, N.
+      warnings: (N, k) MuJoCo's warning counters of each simulation after its step (``MjData.warning.number``).
+      friction_out: (N, 2) written with the dry-friction level for the next step, N (MuJoCo's frictionloss);
+        0 where the row's friction law is dynamic (LuGre), whose force is then part of ``force_out``.
+
+    Returns:
+      -1, or the first row that has blown up: a MuJoCo warning, a non-finite or absurd pressure (above 1 GPa), or
+      a piston half a stroke or more beyond its ends. The caller names what (``engine.blowup``).
+
+    The law slots are chosen per row by the effect columns of ``params`` (``layout``): chamber-to-tank leakage
+    (``EXT_LEAK_*``, implicit like the valve's own leakage), the bulk modulus (constant, or the entrained-air law of
+    ``fluid.entrained_air_bulk_modulus`` where ``AIR_FRACTION > 0``) and the dry friction (``FRICTION_LAW``).
     """
     n = state.shape[0]
     dt = h / n_sub
+    status = -1
     work = np.empty((2, 15))  # per joint: the block solve and the flows, reused by the second pass
     acc = np.empty((2, 3))  # per joint: summed inflow A, inflow B, supply draw over the sub-steps
     for i in range(n):
@@ -97,8 +105,13 @@ def hydraulic_step(
                 a1 = p[q + L.AREA_A]
                 a2 = p[q + L.AREA_B]
                 v_a, v_b = chamber_volumes(p[q + L.V0], a1, a2, p[q + L.STROKE], x_mid)
-                c_a = beta / v_a
-                c_b = beta / v_b
+                air = p[q + L.AIR_FRACTION]
+                if air > 0.0:  # entrained air: the bulk modulus at this sub-step's starting pressures
+                    c_a = entrained_air_bulk_modulus(s[o + L.PA], beta, air, p[q + L.AIR_INDEX], p_t) / v_a
+                    c_b = entrained_air_bulk_modulus(s[o + L.PB], beta, air, p[q + L.AIR_INDEX], p_t) / v_b
+                else:
+                    c_a = beta / v_a
+                    c_b = beta / v_b
                 # metering edges: turbulent orifice plus laminar leakage
                 pa = s[o + L.PA]
                 pb = s[o + L.PB]
@@ -110,10 +123,10 @@ def hydraulic_step(
                 q_pb, g_pb = orifice_flow(kv, a_neg, p_s - pb, dpt)
                 q_bt, g_bt = orifice_flow(kv, a_pos, pb - p_t, dpt)
                 c_cp = p[q + L.CROSS_LEAK]
-                qe_a = extra_flow[i, 2 * j]
-                qe_b = extra_flow[i, 2 * j + 1]
-                ge_a = extra_conductance[i, 2 * j]
-                ge_b = extra_conductance[i, 2 * j + 1]
+                ge_a = -p[q + L.EXT_LEAK_A]  # chamber-to-tank leakage and its (stabilising) pressure derivative
+                ge_b = -p[q + L.EXT_LEAK_B]
+                qe_a = ge_a * (pa - p_t)
+                qe_b = ge_b * (pb - p_t)
                 wk = work[j]
                 wk[4] = q_pa + leak * (p_s - pa)
                 wk[5] = q_at + leak * (pa - p_t)
@@ -156,8 +169,8 @@ def hydraulic_step(
                 q_pb = wk[6] + wk[10] * (d_s - d_b)
                 q_bt = wk[7] + wk[11] * d_b
                 q_cp = wk[12] + p[q + L.CROSS_LEAK] * (d_a - d_b)
-                q_in_a = q_pa - q_at - q_cp + wk[13] + extra_conductance[i, 2 * j] * d_a
-                q_in_b = q_pb - q_bt + q_cp + wk[14] + extra_conductance[i, 2 * j + 1] * d_b
+                q_in_a = q_pa - q_at - q_cp + wk[13] - p[q + L.EXT_LEAK_A] * d_a
+                q_in_b = q_pb - q_bt + q_cp + wk[14] - p[q + L.EXT_LEAK_B] * d_b
                 s[o + L.PA] = max(s[o + L.PA] + d_a, p_vap)
                 s[o + L.PB] = max(s[o + L.PB] + d_b, p_vap)
                 s[o + L.VOLUME_A] += q_in_a * dt
@@ -181,7 +194,26 @@ def hydraulic_step(
             s[o + L.VELOCITY] = v
             f = force(s[o + L.PA], s[o + L.PB], p_t, p[q + L.AREA_A], p[q + L.AREA_B])
             s[o + L.FORCE] = f
-            force_out[i, j] = f
-            friction_out[i, j] = dry_friction_level(
-                abs(v), p[q + L.F_COULOMB], p[q + L.F_STATIC], p[q + L.V_STRIBECK]
-            )
+            if p[q + L.FRICTION_LAW] == 0.0:
+                force_out[i, j] = f
+                friction_out[i, j] = dry_friction_level(
+                    abs(v), p[q + L.F_COULOMB], p[q + L.F_STATIC], p[q + L.V_STRIBECK]
+                )
+            else:  # LuGre: the bristle state over the step's piston motion; its force acts with the pressures'
+                z1, f_dry = lugre_step(s[o + L.BRISTLE], v, h, p[q + L.LUGRE_SIGMA0], p[q + L.LUGRE_SIGMA1],
+                                       p[q + L.F_COULOMB], p[q + L.F_STATIC], p[q + L.V_STRIBECK])
+                s[o + L.BRISTLE] = z1
+                s[o + L.DRY_FRICTION] = f_dry
+                force_out[i, j] = f - f_dry
+                friction_out[i, j] = 0.0
+            x = length[i, j] - p[q + L.CLOSED_LENGTH]
+            stroke = p[q + L.STROKE]
+            if not (abs(f) < 1e9 and -0.5 * stroke < x < 1.5 * stroke and s[o + L.PA] < 1e9 and s[o + L.PB] < 1e9):
+                if status < 0:
+                    status = i
+        for w in range(warnings.shape[1]):
+            if warnings[i, w] != 0 and status < 0:
+                status = i
+        if not s[L.PS] < 1e9 and status < 0:
+            status = i
+    return status

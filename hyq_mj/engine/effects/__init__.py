@@ -1,0 +1,55 @@
+"""The effects the nominal model can be extended with, each a frozen parameter record (``base``), one file each.
+
+``EFFECTS`` maps every name to its record class; ``from_dict``/``to_dict`` read and write a list of records as
+JSON-ready data.
+"""
+
+from __future__ import annotations
+
+from typing import Iterable
+
+from hyq_mj.engine.effects.base import Effect, EffectError, Key, Parameter
+from hyq_mj.engine.effects.fluid import BulkModulus, EntrainedAir
+from hyq_mj.engine.effects.friction import Friction, LuGre
+from hyq_mj.engine.effects.leakage import ExternalLeakage, InternalLeakage
+from hyq_mj.engine.effects.overlap import ValveOverlap
+from hyq_mj.engine.effects.payload import PayloadMass
+from hyq_mj.engine.effects.sensors import EncoderOffset, SensorDelay, SensorNoise
+from hyq_mj.engine.effects.spool import SpoolBandwidth
+from hyq_mj.engine.effects.supply import SupplyDroop
+
+EFFECTS: dict[str, type[Effect]] = {cls.NAME: cls for cls in (
+    Friction, ValveOverlap, InternalLeakage, ExternalLeakage, EntrainedAir, BulkModulus, SupplyDroop, SensorDelay,
+    PayloadMass, SpoolBandwidth, EncoderOffset, LuGre, SensorNoise)}
+
+
+def to_dict(effects: Iterable[Effect]) -> list[dict]:
+    """JSON-ready ``[{"name", "parameters"}, ...]``."""
+    return [e.as_dict() for e in effects]
+
+
+def from_dict(items: list[dict]) -> tuple[Effect, ...]:
+    """Records from ``to_dict``'s form; an unknown name or parameter is an ``EffectError`` naming it."""
+    out = []
+    if not isinstance(items, list):
+        raise EffectError(f"effects must be a list of {{'name', 'parameters'}} objects, got {type(items).__name__}")
+    for k, item in enumerate(items):
+        if not isinstance(item, dict) or "name" not in item:
+            raise EffectError(f"effects[{k}] must be an object with 'name' and 'parameters', got {item!r}")
+        cls = EFFECTS.get(item["name"])
+        if cls is None:
+            raise EffectError(f"effects[{k}]: unknown effect {item['name']!r} (known: {', '.join(EFFECTS)})")
+        parameters = item.get("parameters", {})
+        unknown = set(parameters) - set(cls.PARAMETERS)
+        if unknown:
+            raise EffectError(f"effects[{k}] ({cls.NAME}): unknown parameters {sorted(unknown)} "
+                              f"(known: {', '.join(cls.PARAMETERS)})")
+        out.append(cls(**parameters))
+    return tuple(out)
+
+
+__all__ = [
+    "EFFECTS", "BulkModulus", "Effect", "EffectError", "EncoderOffset", "EntrainedAir", "ExternalLeakage",
+    "Friction", "InternalLeakage", "Key", "LuGre", "Parameter", "PayloadMass", "SensorDelay", "SensorNoise",
+    "SpoolBandwidth", "SupplyDroop", "ValveOverlap", "from_dict", "to_dict",
+]
