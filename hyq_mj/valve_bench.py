@@ -17,8 +17,9 @@ import control
 import numpy as np
 import scipy.optimize
 
-from hyq_mj.hydraulics import layout as L
-from hyq_mj.hydraulics.kernel import hydraulic_step
+from hyq_mj.engine import layout as L
+from hyq_mj.engine.kernel import hydraulic_step
+from hyq_mj.engine.pack import pack
 from hyq_mj.hydraulics.params import HydraulicParams
 
 STEP = 1e-4  # s: the bench's integration step (fine enough for 100 Hz)
@@ -34,9 +35,9 @@ class Bench:
     def __init__(self, params: HydraulicParams | None = None) -> None:
         self.params = params or HydraulicParams()
         closed = np.array([0.3, 0.3])  # any closed length: the pistons never move, only the volumes matter
-        self._packed = self.params.pack(closed_lengths=closed, substep=STEP)[None]
-        self._length = (closed + 0.5 * self.params.cylinder.stroke)[None]
-        self._zeros = np.zeros((1, 4))
+        self._packed = pack(self.params, closed_lengths=closed, substep=STEP)[None]
+        self._length = (closed + 0.5 * np.array([c.stroke for c in self.params.cylinders]))[None]
+        self._warnings = np.zeros((1, 1), dtype=np.int32)
         self._out = np.zeros((1, 2)), np.zeros((1, 2))
         self.state = np.zeros((1, L.STATE_SIZE))
         mid = 0.5 * (self.params.supply.cracking_pressure + self.params.fluid.tank_pressure)
@@ -52,8 +53,7 @@ class Bench:
         out = np.empty(len(command))
         for k, u in enumerate(command):
             self._command[0, 0] = u
-            hydraulic_step(self.state, self._packed, self._command, self._length, self._zeros, self._zeros,
-                           STEP, 1, *self._out)
+            hydraulic_step(self.state, self._packed, self._command, self._length, STEP, 1, *self._out, self._warnings)
             out[k] = self.state[0, L.PA] - self.state[0, L.PB]
         return out
 
