@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import pathlib
 import zipfile
+import zlib
 
 import numpy as np
 
@@ -24,14 +25,18 @@ METADATA_KEY = "metadata"
 def read(path: pathlib.Path, colmap: ColumnMap, notes: list[str]) -> Recording:
     """The recording in the NPZ file ``path``, read with ``colmap``; what was done is appended to ``notes``."""
     file = str(path)
-    if path.stat().st_size == 0:
+    with path.open("rb") as handle:
+        magic = handle.read(6)
+    if not magic:
         raise RecordingError(file, "the file is empty")
+    if magic == b"\x93NUMPY":
+        raise RecordingError(file, "a single .npy array, not an NPZ archive of named columns")
+    if not magic.startswith(b"PK\x03\x04"):
+        raise RecordingError(file, "not an NPZ archive (a zip of .npy arrays, as numpy.savez writes)")
     try:
         archive = np.load(path, allow_pickle=False)
     except (zipfile.BadZipFile, ValueError, OSError, EOFError) as error:
-        raise RecordingError(file, f"not an NPZ archive ({error})") from None
-    if not isinstance(archive, np.lib.npyio.NpzFile):
-        raise RecordingError(file, "a single .npy array, not an NPZ archive of named columns")
+        raise RecordingError(file, f"a damaged or truncated NPZ archive ({error})") from None
     with archive:
         names = [n for n in archive.files if n != METADATA_KEY]
         if not names:
@@ -48,7 +53,7 @@ def read(path: pathlib.Path, colmap: ColumnMap, notes: list[str]) -> Recording:
             except ValueError:
                 raise RecordingError(file, "holds Python objects (pickled), which are not read; store numbers",
                                      column=name) from None
-            except (zipfile.BadZipFile, OSError, EOFError) as error:
+            except (zipfile.BadZipFile, zlib.error, OSError, EOFError) as error:
                 raise RecordingError(file, f"cannot be read ({error})", column=name) from None
             if array.dtype.kind not in "fiub":
                 if key is None:
