@@ -98,12 +98,52 @@ def test_bad_arguments_name_the_problem():
         Simulator(timestep="0.001")
     with pytest.raises(ValueError, match="hydraulic_substeps"):
         Simulator(hydraulic_substeps=True)
-    assert Simulator(hydraulic_substeps=np.int64(2))._n_sub == 2
+    assert Simulator(hydraulic_substeps=np.int64(2)).engine.n_sub == 2
     sim = Simulator()
     with pytest.raises(ValueError, match="two numbers"):
         sim.step("12")
-    with pytest.raises(ValueError, match=r"pressures must be a \(2, 2\) array"):
+    with pytest.raises(ValueError, match=r"pressures must be finite numbers of shape \(2, 2\)"):
         sim.reset(pressures="abc")
+
+
+def test_a_refused_reset_changes_nothing():
+    """Every argument is checked before anything changes: a bad q leaves MuJoCo and the hydraulics as they were."""
+    sim = Simulator()
+    sim.reset(np.radians([-20.0, 70.0]))
+    for _ in range(200):
+        sim.step([0.4, -0.3])
+    before = (sim.q, sim.dq, sim.pressures, sim.supply_pressure, sim.time, sim.spool)
+    for bad in (dict(q=[10.0, 10.0]), dict(dq=[1e6, 0.0]), dict(pressures=np.full((2, 2), 1e9)),
+                dict(q=np.radians([-20.0, 70.0]), pressures=np.full((2, 2), -1.0)), dict(spool=[3.0, 0.0])):
+        with pytest.raises(ValueError):
+            sim.reset(**bad)
+        after = (sim.q, sim.dq, sim.pressures, sim.supply_pressure, sim.time, sim.spool)
+        for a, b in zip(before, after):
+            np.testing.assert_array_equal(a, b)
+    sim.step([0.0, 0.0])  # and the next step starts from where it was: no chamber above the supply
+    assert sim.pressures.max() < sim.supply_pressure + 1e5  # the old bug: 44.7 MPa
+
+
+@pytest.mark.parametrize("u", [[True, False], np.array([True, False]), [np.bool_(True), 0.0]])
+def test_boolean_commands_are_refused(u):
+    with pytest.raises(ValueError, match="two numbers"):
+        Simulator().step(u)
+
+
+def test_a_blown_up_simulation_is_an_error_naming_time_joint_and_quantity():
+    from hyq_mj.engine import BlowUpError
+    from hyq_mj.engine.engine import Engine
+
+    engine = Engine()
+    engine.reset()
+    engine.state[0, 2] = np.nan  # the hip's chamber A pressure diverged
+    with pytest.raises(BlowUpError, match=r"blew up at t = 0.001 s: hip chamber A pressure = nan Pa"):
+        engine.step([0.0, 0.0])
+    sim = Simulator()
+    sim.data.qvel[sim.index.dof[1]] = 1e12  # MuJoCo's own check: a bad velocity resets the data and warns
+    with pytest.raises(BlowUpError, match="MuJoCo warned mjWARN_BADQVEL"):
+        for _ in range(3):
+            sim.step([0.0, 0.0])
 
 
 def test_params_reach_mujoco():
