@@ -106,6 +106,8 @@ CASES = [
     ("sidecar unknown unit", lambda t: _sidecar(t, json.dumps({"units": {"angle": "grad"}})), None,
      "unknown angle unit 'grad'"),
     ("sidecar unknown key", lambda t: _sidecar(t, json.dumps({"colums": {}})), None, "unknown keys ['colums']"),
+    ("sidecar with an unknown scene", lambda t: _sidecar(t, json.dumps({"metadata": {"scene": "table"}})), None,
+     "metadata scene must be one of ['fixed', 'slider']"),
     ("sidecar names an absent column", lambda t: _sidecar(t, json.dumps({"columns": {"q_hip_rad": "hip"}})),
      "hip", "missing"),
     ("npz two-dimensional array", lambda t: _npz(t, q_hip_rad=np.zeros((120, 2))), "q_hip_rad",

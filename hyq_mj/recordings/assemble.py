@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from hyq_mj.recordings import resample
-from hyq_mj.recordings.base import Metadata, Recording
+from hyq_mj.recordings.base import SCENES, Metadata, Recording
 from hyq_mj.recordings.columns import ColumnMap
 from hyq_mj.recordings.errors import RecordingError
 from hyq_mj.recordings.table import Stream
@@ -76,6 +76,9 @@ def _metadata(file: str, meta: Mapping[str, object]) -> dict[str, object]:
     unknown = set(meta) - set(_METADATA_KEYS)
     if unknown:
         raise RecordingError(file, f"unknown metadata keys {sorted(unknown)} (known: {list(_METADATA_KEYS)})")
+    scene = meta.get("scene")
+    if scene is not None and scene not in SCENES:
+        raise RecordingError(file, f"metadata scene must be one of {list(SCENES)} (or left out), got {scene!r}")
     sensors = meta.get("sensors", ())
     if isinstance(sensors, str):
         sensors = (sensors,)
