@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from hyq_mj import Simulator
+from hyq_mj.engine.effects import EFFECTS
 
 
 def _bare(sim: Simulator, steps: int) -> float:
@@ -41,21 +42,27 @@ def main() -> None:
     parser.add_argument("--scene", choices=("fixed", "slider"), default="fixed")
     args = parser.parse_args()
     sim = Simulator(args.scene)
+    nulls = Simulator(args.scene, effects=[cls.null() for cls in EFFECTS.values()])  # every effect, at its null
     bare_sim = Simulator(args.scene)  # same model; stepped by mj_step alone with the ctrl it was reset with
     u = np.array([0.0, 0.0])
     _full(sim, 1000, u)
+    _full(nulls, 1000, u)
     _bare(bare_sim, 1000)
-    bare, full = [], []
+    bare, full, null = [], [], []
     for _ in range(args.rounds):
         sim.reset()
+        nulls.reset()
         bare_sim.reset()
         bare.append(_bare(bare_sim, args.steps))
         full.append(_full(sim, args.steps, u))
-    b, f = statistics.median(bare), statistics.median(full)
+        null.append(_full(nulls, args.steps, u))
+    b, f, n = statistics.median(bare), statistics.median(full), statistics.median(null)
     print(f"scene {args.scene}: {args.rounds} rounds of {args.steps} steps")
     print(f"bare mujoco.mj_step : {b * 1e6:7.2f} us/step")
     print(f"Simulator.step      : {f * 1e6:7.2f} us/step (1 ms of simulated time)")
-    print(f"ratio               : {f / b:7.2f} (target <= 2.0, goal 1.5)")
+    print(f"  with every effect at its null value: {n * 1e6:7.2f} us/step")
+    print(f"ratio, no effect    : {f / b:7.2f} (target <= 1.5)")
+    print(f"ratio, null effects : {n / b:7.2f} (target <= 2.0)")
 
 
 if __name__ == "__main__":
