@@ -3,15 +3,21 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 
 import numpy as np
+import scipy.optimize
 
 from hyq_mj import _validate
+from hyq_mj.control.paper import OPERATING_POINTS
+from hyq_mj.conventions import HIP_OFFSET
 from hyq_mj.geometry import JOINT_RANGE
 
 FEMUR = 0.3  # m, paper §2.1
 TIBIA = 0.3  # m, paper §2.1
+# Fig. 5's joint ranges as the datasheet reads them off the figure, paper convention, deg: (min, max) of hip, knee
+FIG5_RANGES_DEG = ((31.0, 99.0), (39.0, 88.0))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -23,25 +29,27 @@ class CycloidGait:
     in stance it moves back in the hip frame in a straight line at the body speed, ``height`` below the hip. In the
     hip frame the swing thus starts and ends at the stance speed: the reference has no corner.
 
-    The defaults reproduce the joint ranges of the paper's Fig. 5 (hip 30.6-99.0°, knee 39.1-87.6° in the paper's
-    convention, a 2 s cycle) with the datasheet's stride, lift and duty factor; the stance height is fitted to the
-    ranges (an estimate).
+    The defaults are ``fit_gait()``'s result, rounded to 0.1 mm: stride, lift, stance height and the stride's
+    placement under the hip fitted by least squares to the paper's Fig. 5 and Table 2 (the joint ranges, hip 31-99°
+    and knee 39-88°, and Table 2's three (θ_H, θ_K) pairs, each inside its own workspace), with Fig. 5's 2 s cycle and
+    the datasheet's 50 % duty factor. ``gait_agreement()`` says how close they come; the composite cycloid cannot
+    pass through PID 1's pair and span the ranges at once (README).
 
     Attributes:
-      stride: S, the foot's travel in the hip frame, m (datasheet: about 0.45).
-      lift: H, m (datasheet: 0.07).
+      stride: S, the foot's travel in the hip frame, m (fit: 0.4289; datasheet: about 0.45).
+      lift: H, m (fit: 0.0850; datasheet: 0.07).
       period: T, s (paper Fig. 5: 2.0).
       duty_factor: stance fraction of the cycle (datasheet: 0.5).
-      height: stance depth of the foot below the hip, m (fit to Fig. 5's ranges: 0.503).
-      offset: x of the middle of the stride, m (0: centred under the hip).
+      height: stance depth of the foot below the hip, m (fit: 0.5033).
+      offset: x of the middle of the stride, m (fit: -0.0168, i.e. 17 mm behind the hip; 0: centred under it).
     """
 
-    stride: float = 0.45
-    lift: float = 0.07
+    stride: float = 0.4289
+    lift: float = 0.0850
     period: float = 2.0
     duty_factor: float = 0.5
-    height: float = 0.503
-    offset: float = 0.0
+    height: float = 0.5033
+    offset: float = -0.0168
 
     def __post_init__(self) -> None:
         _validate.positive(self, "stride", "m")
@@ -111,3 +119,170 @@ def inverse_kinematics(x: np.ndarray, z: np.ndarray) -> np.ndarray:
     knee = np.arccos(cos_knee)
     hip = np.arctan2(-x, -z) - np.arctan2(TIBIA * np.sin(knee), FEMUR + TIBIA * np.cos(knee))
     return np.stack([hip, knee], axis=-1)
+
+
+def _paper_deg(q: np.ndarray) -> np.ndarray:
+    """Paper angles in degrees from model angles in rad (conventions.paper_from_model, in degrees)."""
+    return np.degrees(q + np.array([HIP_OFFSET, 0.0]))
+
+
+def _hip_borders_deg(points_deg: np.ndarray) -> np.ndarray:
+    """The workspaces' hip borders, deg (paper convention), decreasing: halfway between the points' hip angles, the
+    rule of ``Workspaces.paper()``."""
+    return 0.5 * (points_deg[:-1, 0] + points_deg[1:, 0])
+
+
+def _workspace(hip_deg: np.ndarray, borders_deg: np.ndarray) -> np.ndarray:
+    """Workspace index (0 = PID 1, at the highest hip angles) of each hip angle, deg, without hysteresis."""
+    return np.sum(np.asarray(hip_deg)[..., None] < borders_deg, axis=-1)
+
+
+@dataclasses.dataclass(frozen=True)
+class GaitAgreement:
+    """How a gait's cycle compares with Fig. 5's joint ranges and Table 2's operating points; paper convention, deg.
+
+    The workspaces are chosen by the hip angle, with borders halfway between the points' hip angles (as
+    ``Workspaces.paper()``, without hysteresis).
+
+    Attributes:
+      point_times: (P,) s: for each (θ_H, θ_K) pair, the time in the cycle at which the cycle comes nearest to it (in
+        degrees) among the times the hip lies in that pair's workspace.
+      point_errors: (P, 2) deg: the cycle's (θ_H, θ_K) at those times minus the pair.
+      spans: (2, 2) deg: (min, max) of hip and knee over the cycle.
+      span_errors: (2, 2) deg: ``spans`` minus the target ranges.
+      workspace_spans: (P, 2, 2) deg: (min, max) of hip and knee while the hip lies in each workspace (the paper:
+        the knee runs from 88° to 74° in PID 1's).
+    """
+
+    point_times: np.ndarray
+    point_errors: np.ndarray
+    spans: np.ndarray
+    span_errors: np.ndarray
+    workspace_spans: np.ndarray
+
+    @property
+    def worst_point_error(self) -> float:
+        """The largest |angle error| at the points, deg."""
+        return float(np.abs(self.point_errors).max())
+
+    @property
+    def worst_span_error(self) -> float:
+        """The largest |error| of a range end, deg."""
+        return float(np.abs(self.span_errors).max())
+
+
+def _targets(points, ranges_deg) -> tuple[np.ndarray, np.ndarray]:
+    points_deg = np.degrees(np.array([np.asarray(p, dtype=float) for p in points]))
+    ranges = np.asarray(ranges_deg, dtype=float)
+    if points_deg.ndim != 2 or points_deg.shape[1] != 2 or len(points_deg) < 1 or not np.all(np.isfinite(points_deg)):
+        raise ValueError(f"points must be (θ_H, θ_K) pairs in rad, paper convention, got {points!r}")
+    if np.any(np.diff(points_deg[:, 0]) >= 0):
+        raise ValueError("points must be ordered as Table 2's rows: hip angles decreasing (PID 1 highest)")
+    if ranges.shape != (2, 2) or not np.all(np.isfinite(ranges)) or np.any(ranges[:, 0] >= ranges[:, 1]):
+        raise ValueError(f"ranges_deg must be (min, max) for hip and knee in deg, got {ranges_deg!r}")
+    return points_deg, ranges
+
+
+def gait_agreement(
+    gait: CycloidGait,
+    points: tuple[np.ndarray, ...] = OPERATING_POINTS,
+    ranges_deg: tuple[tuple[float, float], tuple[float, float]] = FIG5_RANGES_DEG,
+    *,
+    samples: int = 4000,
+) -> GaitAgreement:
+    """Compare ``gait``'s cycle with the target ranges and the (θ_H, θ_K) pairs ``points`` (rad, paper convention,
+    Table 2's by default); see ``GaitAgreement``. The cycle is sampled every ``period / samples`` and each pair's
+    nearest approach refined between samples."""
+    points_deg, ranges = _targets(points, ranges_deg)
+    borders = _hip_borders_deg(points_deg)
+    t = np.arange(samples) * (gait.period / samples)
+    theta = _paper_deg(gait.joint_angles(t))
+    spans = np.stack([theta.min(axis=0), theta.max(axis=0)], axis=-1)
+    ws = _workspace(theta[:, 0], borders)
+    times, errors, ws_spans = [], [], []
+    for i, p in enumerate(points_deg):
+        inside = np.flatnonzero(ws == i)
+        if not inside.size:
+            raise ValueError(f"the cycle never enters workspace {i + 1} (hip between its borders {borders.tolist()}°)")
+        ws_spans.append(np.stack([theta[inside].min(axis=0), theta[inside].max(axis=0)], axis=-1))
+        k = inside[np.argmin(np.sum((theta[inside] - p) ** 2, axis=1))]
+
+        def distance(tk: float, p=p) -> float:
+            return float(np.sum((_paper_deg(gait.joint_angles(tk)) - p) ** 2))
+
+        dt = gait.period / samples
+        best = scipy.optimize.minimize_scalar(distance, bounds=(t[k] - dt, t[k] + dt), method="bounded",
+                                              options={"xatol": 1e-9})
+        tk = float(best.x) if best.fun < distance(t[k]) and _workspace(
+            _paper_deg(gait.joint_angles(best.x))[0], borders) == i else float(t[k])
+        times.append(tk % gait.period)
+        errors.append(_paper_deg(gait.joint_angles(tk)) - p)
+    return GaitAgreement(np.array(times), np.array(errors), spans, spans - ranges, np.array(ws_spans))
+
+
+def fit_gait(
+    points: tuple[np.ndarray, ...] = OPERATING_POINTS,
+    ranges_deg: tuple[tuple[float, float], tuple[float, float]] = FIG5_RANGES_DEG,
+    *,
+    period: float = 2.0,
+    duty_factor: float = 0.5,
+) -> tuple[CycloidGait, GaitAgreement]:
+    """Fit the foot path's free quantities (stride, lift, stance height and the stride's placement under the hip) to
+    the joint ranges ``ranges_deg`` (deg, paper convention, Fig. 5's by default) and the (θ_H, θ_K) pairs ``points``
+    (rad, paper convention, Table 2's by default), each inside its own workspace (hip borders halfway between the
+    points, as the gain scheduling's).
+
+    Least squares in degrees (``scipy.optimize.least_squares``), every residual weighted alike: the four range ends
+    of the cycle minus the targets, and for each pair the cycle's (θ_H, θ_K) at a time the fit chooses minus the
+    pair, that time kept inside the pair's workspace. Deterministic: a fixed grid of starts, the best kept. A few seconds.
+    ``CycloidGait()``'s defaults are this function's result for the paper's targets; it is not re-run on import.
+
+    Returns:
+      The fitted gait (unrounded) and its ``gait_agreement``.
+
+    Raises:
+      ValueError: for malformed targets, or when no start gives a gait within reach and the joint ranges.
+    """
+    points_deg, ranges = _targets(points, ranges_deg)
+    borders = _hip_borders_deg(points_deg)
+    n = len(points_deg)
+    upper = np.concatenate([[np.inf], borders])  # each workspace's hip band (lower, upper), deg
+    lower = np.concatenate([borders, [-np.inf]])
+    t_grid = np.linspace(0.0, period, 2001)
+    failed = np.full(4 + 3 * n, 1e3)
+
+    def make(x: np.ndarray) -> CycloidGait:
+        return CycloidGait(stride=float(x[0]), lift=float(x[1]), period=period, duty_factor=duty_factor,
+                           height=float(x[2]), offset=float(x[3]))
+
+    def residuals(v: np.ndarray) -> np.ndarray:
+        try:
+            gait = make(v[:4])
+        except ValueError:  # out of reach or out of the joint ranges
+            return failed
+        theta = _paper_deg(gait.joint_angles(t_grid))
+        at = _paper_deg(gait.joint_angles(v[4:]))
+        outside = np.maximum(at[:, 0] - upper, 0.0) + np.maximum(lower - at[:, 0], 0.0)  # deg out of its workspace
+        spans = np.stack([theta.min(axis=0), theta.max(axis=0)], axis=-1)
+        return np.concatenate([(spans - ranges).ravel(), (at - points_deg).ravel(), 10.0 * outside])
+
+    low = np.array([0.05, 0.0, 0.2, -0.3] + [0.0] * n)
+    high = np.array([0.8, 0.3, 0.59, 0.3] + [period] * n)
+    best = None
+    for x0 in itertools.product((0.3, 0.45, 0.6), (0.05, 0.15), (0.45, 0.5), (-0.05, 0.05)):
+        try:
+            gait = make(np.array(x0))
+        except ValueError:
+            continue
+        theta = _paper_deg(gait.joint_angles(t_grid))
+        ws = _workspace(theta[:, 0], borders)
+        if not all(np.any(ws == i) for i in range(n)):
+            continue
+        t0 = [t_grid[ws == i][np.argmin(np.sum((theta[ws == i] - points_deg[i]) ** 2, axis=1))] for i in range(n)]
+        fit = scipy.optimize.least_squares(residuals, np.concatenate([x0, t0]), bounds=(low, high), x_scale="jac")
+        if best is None or fit.cost < best.cost:
+            best = fit
+    if best is None or best.cost >= 0.5 * np.sum(failed**2):
+        raise ValueError("fit_gait: no gait within reach and the joint ranges passes near these targets")
+    gait = make(best.x[:4])
+    return gait, gait_agreement(gait, points, ranges_deg)
