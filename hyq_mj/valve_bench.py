@@ -67,7 +67,8 @@ class FrequencyResponse:
       response: (F,) complex gain (magnitude 1 at the lowest frequency).
       amplitude: the command amplitude, normalised (1 = ±10 V).
       lag: the fitted third-order lag, (f_2, ζ, f_1): a second-order lag of natural frequency f_2 (Hz) and damping
-        ζ in series with a first-order lag of corner f_1 (Hz), fitted to the magnitude.
+        ζ in series with a first-order lag of corner f_1 (Hz), fitted to the complex response (magnitude and phase
+        together). f_1 may end on its bound, 1 kHz: at ±5 V the response is that of a second-order lag.
       cutoff: the fitted lag's -3 dB frequency, Hz.
     """
 
@@ -96,6 +97,30 @@ def third_order_lag(frequency: np.ndarray, f2: float, zeta: float, f1: float) ->
     return 1.0 / ((s / w2) ** 2 + 2 * zeta * s / w2 + 1.0) / (s / w1 + 1.0)
 
 
+LAG_BOUNDS = ((1.0, 0.05, 1.0), (1000.0, 5.0, 1000.0))  # (f_2 Hz, ζ, f_1 Hz): lower, upper
+
+
+def fit_third_order_lag(frequency: np.ndarray, response: np.ndarray) -> tuple[float, float, float]:
+    """(f_2, ζ, f_1) of the third-order lag nearest to the complex ``response`` at ``frequency`` (Hz): least squares
+    on the real and imaginary parts, so magnitude and phase are fitted together, each point weighted by its size
+    (the points where the response has collapsed, far down the roll-off, count little). A magnitude-only fit
+    matched the ±5 V magnitudes but missed their phases by up to 74°. A few starts; the best is kept."""
+    frequency = np.asarray(frequency, dtype=float)
+    response = np.asarray(response, dtype=complex)
+
+    def residuals(x: np.ndarray) -> np.ndarray:
+        miss = third_order_lag(frequency, *np.exp(x)) - response
+        return np.concatenate([miss.real, miss.imag])
+
+    bounds = np.log(LAG_BOUNDS)
+    best = None
+    for start in ((40.0, 0.5, 100.0), (30.0, 0.3, 20.0), (20.0, 0.5, 50.0), (40.0, 1.0, 30.0)):
+        fit = scipy.optimize.least_squares(residuals, np.log(start), bounds=bounds, xtol=1e-12, ftol=1e-12)
+        if best is None or fit.cost < best.cost:
+            best = fit
+    return tuple(float(v) for v in np.exp(best.x))
+
+
 def frequency_response(
     frequencies: np.ndarray = np.array([1, 2, 5, 10, 15, 20, 25, 30, 35, 40, 45, 50, 60, 70]),
     *,
@@ -113,17 +138,8 @@ def frequency_response(
         last = t >= t[-1] - 3.0 / f  # the last three periods, after the transient
         gains.append(2.0 * np.mean(pressure[last] * np.exp(-2j * np.pi * f * t[last])))
     h = np.array(gains) / gains[0]
-    mag = np.abs(h)
-
     freq = np.asarray(frequencies, dtype=float)
-
-    def misfit(x: np.ndarray) -> float:  # least squares on the magnitude: the pass band and the roll-off
-        f2, zeta, f1 = np.exp(x)
-        return float(np.sum((mag - np.abs(third_order_lag(freq, f2, zeta, f1))) ** 2))
-
-    fit = scipy.optimize.minimize(misfit, np.log([40.0, 0.5, 100.0]), method="Nelder-Mead",
-                                  options={"xatol": 1e-6, "fatol": 1e-10, "maxiter": 4000})
-    lag = tuple(float(v) for v in np.exp(fit.x))
+    lag = fit_third_order_lag(freq, h)
     grid = np.linspace(0.1, 500.0, 50000)
     cutoff = float(grid[np.argmax(np.abs(third_order_lag(grid, *lag)) < 1 / np.sqrt(2))])
     return FrequencyResponse(freq, h, float(amplitude), lag, cutoff)
