@@ -17,7 +17,7 @@ from hyq_mj.trajectory import forward_kinematics
 
 SEEDS = (0, 1, 2)
 # The shipped policies beat both a zero and a random action by at least this much mean reward per episode; over
-# seeds 0-19 the smallest gap was 0.43 on hold, 0.45 on track_walk and 0.29 on stand (README).
+# seeds 0-19 the smallest gap was 0.43 on hold, 0.39 on track_walk and 0.29 on stand (README).
 MARGIN = 0.2
 TIME_LIMIT = {"hold": 6.0, "track_walk": 4.0, "stand": 6.0}  # s
 
