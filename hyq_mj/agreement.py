@@ -22,6 +22,7 @@ from hyq_mj.engine import rollout
 from hyq_mj.experiment import SINE_CENTRE, sine_tracking
 from hyq_mj.geometry import JOINT_RANGE
 from hyq_mj.hydraulics.params import HydraulicParams
+from hyq_mj.metrics import nrmse
 from hyq_mj.linear import STATE_NAMES, OperatingPoint, operating_point, state_space
 from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
 from hyq_mj.tuning import pid
@@ -53,12 +54,6 @@ class StepComparison:
     def nrmse(self) -> float:
         """RMS of linear minus non-linear over the range of the non-linear response (a fraction)."""
         return nrmse(self.linear, self.nonlinear)
-
-
-def nrmse(estimate: np.ndarray, truth: np.ndarray) -> float:
-    """RMS error of ``estimate`` over the peak-to-peak range of ``truth`` (a fraction; inf for a flat truth)."""
-    span = float(np.ptp(truth))
-    return float(np.sqrt(np.mean((np.asarray(estimate) - truth) ** 2)) / span) if span > 0 else float("inf")
 
 
 def command_step(q0: np.ndarray, joint: int, opening: float, *, duration: float = 1.0,

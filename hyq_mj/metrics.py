@@ -8,6 +8,17 @@ import math
 import numpy as np
 
 
+def nrmse(estimate: np.ndarray, truth: np.ndarray) -> np.ndarray | float:
+    """RMS error of ``estimate`` over the peak-to-peak range of ``truth``, per signal (time is axis 0): an array
+    for (T, ...) signals, a float for (T,); inf where the truth is flat."""
+    estimate, truth = np.asarray(estimate, dtype=float), np.asarray(truth, dtype=float)
+    span = np.ptp(truth, axis=0)
+    rms = np.sqrt(np.mean((estimate - truth) ** 2, axis=0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(span > 0, rms / np.where(span > 0, span, 1.0), np.inf)
+    return float(out) if out.ndim == 0 else out
+
+
 @dataclasses.dataclass(frozen=True)
 class Criteria:
     """Tracking-error criteria of one joint over one window, in degrees.

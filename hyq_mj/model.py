@@ -9,6 +9,7 @@ import pathlib
 import mujoco
 import numpy as np
 
+CONTROL_TIMESTEP = 1e-3  # s: one control step, the paper's 1 kHz loop; the scenes' MuJoCo step
 SCENES = ("fixed", "slider")
 PREFIX = "leg/"  # the prefix under which the scenes attach leg.xml
 JOINTS = ("hip", "knee")

@@ -64,12 +64,6 @@ def open_loop(sim: Simulator, duration: float = 2.0) -> Trace:
     return record(sim, lambda t, q: open_loop_command(t), duration)
 
 
-def nrmse(value: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    """RMS error over time divided by the reference's range, per signal (time is axis 0)."""
-    span = reference.max(axis=0) - reference.min(axis=0)
-    return np.sqrt(np.mean((value - reference) ** 2, axis=0)) / span
-
-
 def reference_simulator(scene: str = "fixed", **kwargs) -> Simulator:
     """A simulator with a 10× finer MuJoCo step and a 20× finer hydraulic step than the default."""
     return Simulator(scene, timestep=CONTROL_TIMESTEP / 10, hydraulic_substeps=2, **kwargs)

@@ -12,6 +12,7 @@ import numpy as np
 
 from hyq_mj import Simulator
 from hyq_mj import verification as v
+from hyq_mj.metrics import nrmse
 
 
 def main() -> None:
@@ -20,8 +21,8 @@ def main() -> None:
     for name, scenario in (("closed-loop sine, 3 s", v.closed_loop_sine), ("open-loop valves, 2 s", v.open_loop)):
         fast = scenario(Simulator())
         ref = scenario(v.reference_simulator())
-        eq = 100 * v.nrmse(fast.q, ref.q)
-        ep = 100 * v.nrmse(fast.pressures.reshape(-1, 4), ref.pressures.reshape(-1, 4))
+        eq = 100 * nrmse(fast.q, ref.q)
+        ep = 100 * nrmse(fast.pressures.reshape(-1, 4), ref.pressures.reshape(-1, 4))
         worst_q, worst_p = max(worst_q, eq.max()), max(worst_p, ep.max())
         qs = ", ".join(f"{e:.3f}" for e in eq)
         ps = ", ".join(f"{e:.3f}" for e in ep)

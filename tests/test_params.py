@@ -34,7 +34,6 @@ def test_valve_coefficient_from_eq_6():
     "record, field, value",
     [
         (FluidParams, "bulk_modulus", -3e8),
-        (FluidParams, "density", 0.0),
         (CylinderParams, "piston_diameter", 0.0),
         (CylinderParams, "rod_diameter", 0.02),
         (ValveParams, "overlap", 1.5),

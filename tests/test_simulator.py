@@ -156,3 +156,19 @@ def test_stroke_must_match_the_model():
     p = HydraulicParams()
     with pytest.raises(ValueError, match="stroke"):
         Simulator(params=type(p)(cylinder=type(p.cylinder)(stroke=0.1)))
+
+
+def test_an_oil_column_too_stiff_for_the_step_is_refused_naming_a_step_that_serves():
+    from hyq_mj import CylinderParams, FluidParams
+
+    with pytest.raises(ValueError, match=r"FluidParams.bulk_modulus must lie in \[1e6, 2.5e9\] Pa"):
+        FluidParams(bulk_modulus=1e11)
+    stiff = HydraulicParams(fluid=FluidParams(bulk_modulus=2.5e9),
+                            cylinder=CylinderParams(hose_length=0.0, dead_volume=1e-8))
+    with pytest.raises(ValueError, match=r"oil column oscillates at \d+ Hz: too stiff for a 1 ms step .* use "
+                                         r"timestep=0.000333 \(1 ms / 3\)"):
+        Simulator(params=stiff)
+    sim = Simulator(params=stiff, timestep=1e-3 / 3)
+    for _ in range(50):
+        sim.step([0.3, -0.3])
+    assert np.all(np.isfinite(sim.pressures))

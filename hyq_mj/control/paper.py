@@ -11,8 +11,9 @@ from __future__ import annotations
 import numpy as np
 
 from hyq_mj.control.pid import PIDGains
+from hyq_mj.hydraulics.valve import ValveParams
 
-FULL_SCALE = 10.0  # V per unit command
+FULL_SCALE = ValveParams().full_scale_voltage  # V per unit command
 SCALE = (0.30, 0.80)  # hip, knee: the factors applied to Table 2 for the non-linear model and the leg (§5)
 
 # Table 2, in V/rad, V/(rad·s), V·s/rad, rows PID 1, PID 2, PID 3; each gain is (hip, knee)

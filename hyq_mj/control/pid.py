@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from hyq_mj import _validate
+from hyq_mj.model import CONTROL_TIMESTEP
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,7 +66,8 @@ class DigitalPID:
       limit: output bound (normalised command), or None.
     """
 
-    def __init__(self, gains: PIDGains, sample_time: float = 1e-3, *, limit: float | None = 1.0) -> None:
+    def __init__(self, gains: PIDGains, sample_time: float = CONTROL_TIMESTEP, *,
+                 limit: float | None = 1.0) -> None:
         if not (isinstance(sample_time, (int, float)) and math.isfinite(sample_time) and sample_time > 0):
             raise ValueError(f"sample_time must be a finite number > 0 s, got {sample_time!r}")
         if limit is not None and not (isinstance(limit, (int, float)) and math.isfinite(limit) and limit > 0):

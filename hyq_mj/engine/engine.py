@@ -24,8 +24,10 @@ import numpy as np
 
 from hyq_mj import _validate
 from hyq_mj import model as leg_model
+from hyq_mj.model import CONTROL_TIMESTEP
 from hyq_mj._jit import jit
 from hyq_mj.engine import layout as L
+from hyq_mj.engine import coupling
 from hyq_mj.engine.blowup import BlowUpError, describe
 from hyq_mj.engine.effects.base import Effect
 from hyq_mj.engine.kernel import hydraulic_step
@@ -33,7 +35,6 @@ from hyq_mj.engine.pack import Row, build_row, effect_set
 from hyq_mj.engine.rest import rest_state
 from hyq_mj.hydraulics.params import HydraulicParams
 
-CONTROL_TIMESTEP = 1e-3  # s: one control step, the paper's 1 kHz loop
 MAX_SPEED = 100.0  # rad/s: the largest joint speed a reset accepts (the leg's own top speed is a few rad/s)
 MAX_PRESSURE = 1e8  # Pa: the largest chamber pressure a reset accepts (6x the relief setting)
 
@@ -145,6 +146,15 @@ class Engine:
         else:
             self._init_batch(base, nthread)
         self.reset()
+        self._check_coupling()
+
+    def _check_coupling(self) -> None:
+        """Refuse a parameter set whose oil columns the step cannot follow (at the rest state of each row)."""
+        for i in range(self.nsim):
+            model = self._row_models[i]
+            data = self.data if self.batch is None else self._scratch[id(model)]
+            omega = coupling.oil_column_frequencies(model, data, self.index, self.packed[i], self.state[i])
+            coupling.check(omega, self.timestep, i, self.nsim)
 
     # ------------------------------------------------------------------------------------------------ set-up
     def _check_model(self, model: mujoco.MjModel) -> None:

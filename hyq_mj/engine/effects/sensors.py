@@ -8,14 +8,14 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from hyq_mj.engine.effects.base import Effect, Parameter
+from hyq_mj.model import CONTROL_TIMESTEP
 
 if TYPE_CHECKING:
     from hyq_mj.engine.trajectory import Trajectory
 
-STEP = 1e-3  # s: the trajectory's sampling (one control step)
 
 
-def delayed(signal: np.ndarray, delay: float, dt: float = STEP) -> np.ndarray:
+def delayed(signal: np.ndarray, delay: float, dt: float = CONTROL_TIMESTEP) -> np.ndarray:
     """``signal`` (N, T, ...) as seen ``delay`` s late, ``y(t - delay)``: a shift along axis 1 with linear
     interpolation for a fractional delay; before the first sample the first value holds."""
     shift = delay / dt
