@@ -246,3 +246,20 @@ def test_effects_are_frozen_records():
     record = fx.Friction()
     with pytest.raises(dataclasses.FrozenInstanceError):
         record.coulomb = (1.0, 1.0)
+
+
+def test_effects_saved_as_json_load_into_a_simulator(tmp_path):
+    found = (fx.ExternalLeakage(conductance=[[0.0, 0.0], [2e-13, 0.0]]), fx.Friction(coulomb=(0.0, 35.0)))
+    path = tmp_path / "model.json"
+    fx.save(path, found, extra={"source": "test"})
+    assert fx.load(path) == found
+    with pytest.raises(FileExistsError, match="nothing is overwritten"):
+        fx.save(path, found)
+    u = _random_commands(200, 1)
+    a, b = Simulator(effects=fx.load(path)), Simulator(effects=found)
+    np.testing.assert_array_equal(_run(a, u), _run(b, u))
+    (tmp_path / "bad.json").write_text('{"effects": [{"name": "friction", "parameters": {"coulomb": 1e9}}]}')
+    with pytest.raises(fx.EffectError, match=r"bad.json: friction.coulomb = 1e\+09 N is outside its bounds"):
+        fx.load(tmp_path / "bad.json")
+    with pytest.raises(fx.EffectError, match="no such file"):
+        fx.load(tmp_path / "missing.json")

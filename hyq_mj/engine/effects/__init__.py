@@ -6,6 +6,8 @@ JSON-ready data.
 
 from __future__ import annotations
 
+import json
+import pathlib
 from typing import Iterable
 
 from hyq_mj.engine.effects.base import Effect, EffectError, Key, Parameter
@@ -48,8 +50,34 @@ def from_dict(items: list[dict]) -> tuple[Effect, ...]:
     return tuple(out)
 
 
+def save(path: str | pathlib.Path, effects: Iterable[Effect], *, extra: dict | None = None) -> None:
+    """Write ``{"effects": to_dict(effects), **extra}`` as JSON to a new file ``path`` (never over an existing one)."""
+    path = pathlib.Path(path)
+    if path.exists():
+        raise FileExistsError(f"{path} exists; nothing is overwritten")
+    path.write_text(json.dumps({"effects": to_dict(effects), **(extra or {})}, indent=2) + "\n", encoding="utf-8")
+
+
+def load(path: str | pathlib.Path) -> tuple[Effect, ...]:
+    """The effect records of a JSON file written by ``save`` (a ``model.json`` of the diagnosis, say), for
+    ``Simulator(effects=load(path))``; a missing, unreadable or malformed file is an ``EffectError`` naming it."""
+    path = pathlib.Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise EffectError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise EffectError(f"{path}: not a readable JSON file ({error})") from None
+    if not isinstance(data, dict) or "effects" not in data:
+        raise EffectError(f"{path}: expected an object with an 'effects' list")
+    try:
+        return from_dict(data["effects"])
+    except EffectError as error:
+        raise EffectError(f"{path}: {error}") from None
+
+
 __all__ = [
     "EFFECTS", "BulkModulus", "Effect", "EffectError", "EncoderOffset", "EntrainedAir", "ExternalLeakage",
     "Friction", "InternalLeakage", "Key", "LuGre", "Parameter", "PayloadMass", "SensorDelay", "SensorNoise",
-    "SpoolBandwidth", "SupplyDroop", "ValveOverlap", "from_dict", "to_dict",
+    "SpoolBandwidth", "SupplyDroop", "ValveOverlap", "from_dict", "load", "save", "to_dict",
 ]
