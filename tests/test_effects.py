@@ -249,7 +249,8 @@ def test_effects_are_frozen_records():
 
 
 def test_effects_saved_as_json_load_into_a_simulator(tmp_path):
-    found = (fx.ExternalLeakage(conductance=[[0.0, 0.0], [2e-13, 0.0]]), fx.Friction(coulomb=(0.0, 20.0), static=(0.0, 30.0)))
+    found = (fx.ExternalLeakage(conductance=[[0.0, 0.0], [2e-13, 0.0]]),
+             fx.Friction(coulomb=(0.0, 20.0), static=(0.0, 30.0)))
     path = tmp_path / "model.json"
     fx.save(path, found, extra={"source": "test"})
     assert fx.load(path) == found
