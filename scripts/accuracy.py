@@ -8,7 +8,6 @@ the two scenarios of ``hyq_mj.verification``. Targets: 1 % on angles, 2 % on pre
 
 from __future__ import annotations
 
-import numpy as np
 
 from hyq_mj import Simulator
 from hyq_mj import verification as v
