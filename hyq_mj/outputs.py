@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import json
 import pathlib
@@ -9,7 +10,7 @@ import pathlib
 import numpy as np
 
 from hyq_mj.control.pid import PIDGains
-from hyq_mj.control.paper import normalised
+from hyq_mj.control.paper import FULL_SCALE, normalised
 from hyq_mj.experiment import JOINTS, Run
 from hyq_mj.metrics import UNITS
 
@@ -23,7 +24,38 @@ class OutputError(ValueError):
     """A problem with an output folder or an input file, with a message that names it."""
 
 
-def new_run_dir(out: str | None, *, root: pathlib.Path = pathlib.Path("runs")) -> pathlib.Path:
+@dataclasses.dataclass(frozen=True)
+class RunDir:
+    """An output folder and the folders that making it created (deepest first; none for an existing empty one)."""
+
+    path: pathlib.Path
+    created: tuple[pathlib.Path, ...]
+
+    def files(self) -> list[str]:
+        """The names in the folder, sorted."""
+        return sorted(p.name for p in self.path.iterdir()) if self.path.is_dir() else []
+
+    def remove_if_empty(self) -> bool:
+        """Remove the folders this run created while they are empty; never a folder that was there before, never
+        one with anything in it. True if the output folder is gone."""
+        for folder in self.created:
+            try:
+                folder.rmdir()
+            except OSError:  # not empty (or already gone): keep it and every folder above it
+                break
+        return not self.path.exists()
+
+
+def _missing(path: pathlib.Path) -> tuple[pathlib.Path, ...]:
+    """``path`` and those of its parents that do not exist, deepest first."""
+    missing = []
+    while not path.exists() and path != path.parent:
+        missing.append(path)
+        path = path.parent
+    return tuple(missing)
+
+
+def make_run_dir(out: str | None, *, root: pathlib.Path = pathlib.Path("runs")) -> RunDir:
     """Create the output folder: ``out`` if given (it must not exist or be empty), else ``runs/<timestamp>/``.
 
     An existing non-empty folder is never written into: that is an ``OutputError``.
@@ -34,21 +66,38 @@ def new_run_dir(out: str | None, *, root: pathlib.Path = pathlib.Path("runs")) -
             if path.exists() and (not path.is_dir() or any(path.iterdir())):
                 raise OutputError(f"--out {path}: exists and is not an empty folder; nothing is overwritten, choose "
                                   "another")
+            created = _missing(path)
             path.mkdir(parents=True, exist_ok=True)
         except OSError as error:
             raise OutputError(f"--out {path}: cannot create the folder ({error.strerror})") from None
-        return path
+        return RunDir(path, created)
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
     for suffix in [""] + [f"-{i}" for i in range(1, 1000)]:
         path = root / f"{stamp}{suffix}"
+        created = _missing(path)
         try:
             path.mkdir(parents=True)
-            return path
+            return RunDir(path, created)
         except FileExistsError:
             continue
         except OSError as error:
             raise OutputError(f"cannot create the run folder {path} ({error.strerror})") from None
     raise OutputError(f"could not find a free folder name under {root}")
+
+
+def new_run_dir(out: str | None, *, root: pathlib.Path = pathlib.Path("runs")) -> pathlib.Path:
+    """``make_run_dir(out, root=root).path``."""
+    return make_run_dir(out, root=root).path
+
+
+def interrupted(run_dir: RunDir, stage: str) -> str:
+    """What a command stopped by Ctrl-C says: where it stopped, what it kept; an empty folder it made is removed."""
+    if run_dir.remove_if_empty():
+        return f"interrupted {stage}: nothing was written (removed the empty {run_dir.path}/)"
+    files = run_dir.files()
+    if not files:
+        return f"interrupted {stage}: nothing was written ({run_dir.path}/ was there before and is kept)"
+    return f"interrupted {stage}: kept {run_dir.path}/ with {', '.join(files)}"
 
 
 def write_csv(run: Run, path: pathlib.Path) -> None:
@@ -93,10 +142,32 @@ def metrics_document(runs: dict[str, Run], borders_deg: dict[str, list[float]] |
     return doc
 
 
+GAIN_UNITS = "V/rad, V/(rad·s), V·s/rad on the ±10 V valve input, applied as given"
+
+
+def volts(gains: PIDGains) -> dict[str, list[float]]:
+    """Normalised gains as the JSON object ``read_gains`` reads: ``{"kp": [hip, knee], "ki": [..], "kd": [..]}`` in
+    volts per rad ..."""
+    v = gains.scaled((FULL_SCALE, FULL_SCALE))
+    return {k: [float(x) for x in getattr(v, k)] for k in ("kp", "ki", "kd")}
+
+
+def gains_document(pid: PIDGains | None = None, gain_scheduled: tuple[PIDGains, ...] | None = None) -> dict:
+    """Normalised gains as the object ``read_gains`` reads (``run --gains``): either part may be left out."""
+    doc: dict = {"units": GAIN_UNITS}
+    if pid is not None:
+        doc["pid"] = volts(pid)
+    if gain_scheduled is not None:
+        doc["gain_scheduled"] = [volts(g) for g in gain_scheduled]
+    return doc
+
+
 def read_gains(path: str) -> dict[str, object]:
     """Gains from a JSON file, in volts: ``{"pid": {"kp": [hip, knee], "ki": [...], "kd": [...]},
     "gain_scheduled": [three such objects, PID 1 to PID 3]}``; either key may be left out. Units V/rad, V/(rad·s),
-    V·s/rad on the ±10 V valve input, applied as given (no scale factors). Returns normalised ``PIDGains``."""
+    V·s/rad on the ±10 V valve input, applied as given (no scale factors). A document that holds that object under
+    ``"gains"`` (the ``tune.json`` of ``python -m hyq_mj.tune``) is read from there, the rest ignored. Returns
+    normalised ``PIDGains``."""
     file = pathlib.Path(path)
     try:
         data = json.loads(file.read_text(encoding="utf-8"))
@@ -106,19 +177,22 @@ def read_gains(path: str) -> dict[str, object]:
         raise OutputError(f"--gains {file}: cannot be read as a text file ({error})") from None
     except json.JSONDecodeError as error:
         raise OutputError(f"--gains {file}: not valid JSON ({error})") from None
+    where = str(file)
+    if isinstance(data, dict) and "gains" in data:  # a tune.json, or any document that carries its gains there
+        data, where = data["gains"], f"{file}: gains"
     if not isinstance(data, dict) or not ({"pid", "gain_scheduled"} & set(data)):
-        raise OutputError(f"--gains {file}: expected an object with 'pid' and/or 'gain_scheduled'")
+        raise OutputError(f"--gains {where}: expected an object with 'pid' and/or 'gain_scheduled'")
     unknown = set(data) - {"pid", "gain_scheduled", "units"}
     if unknown:
-        raise OutputError(f"--gains {file}: unknown keys {sorted(unknown)} (known: pid, gain_scheduled, units)")
+        raise OutputError(f"--gains {where}: unknown keys {sorted(unknown)} (known: pid, gain_scheduled, units)")
     out: dict[str, object] = {}
     if "pid" in data:
-        out["pid"] = _gains(data["pid"], f"{file}: pid")
+        out["pid"] = _gains(data["pid"], f"{where}: pid")
     if "gain_scheduled" in data:
         rows = data["gain_scheduled"]
         if not isinstance(rows, list) or len(rows) != 3:
-            raise OutputError(f"--gains {file}: gain_scheduled must be a list of three gain sets (PID 1 to PID 3)")
-        out["gain_scheduled"] = tuple(_gains(r, f"{file}: gain_scheduled[{i}]") for i, r in enumerate(rows))
+            raise OutputError(f"--gains {where}: gain_scheduled must be a list of three gain sets (PID 1 to PID 3)")
+        out["gain_scheduled"] = tuple(_gains(r, f"{where}: gain_scheduled[{i}]") for i, r in enumerate(rows))
     return out
 
 

@@ -1,15 +1,18 @@
 """``python -m hyq_mj.run``: the paper's experiment on the simulator.
 
-The leg, fixed to the table, tracks the walking cycle of Fig. 5 under the classic digital PID (Table 2's PID 2) and
-under position-based gain scheduling (Table 2's three rows), both with the paper's scale factors 0.30 (hip) and 0.80
-(knee) and overlap compensation. It prints IE, IAE and ISE over one period beside the paper's Table 3 and writes
-metrics.json, the figures (Fig. 5, Fig. 8's simulated sine tracking, Fig. 9) and the time series of every run.
+The leg, on the table as in the paper or on the vertical slider (--scene), tracks the walking cycle of Fig. 5 under
+the classic digital PID (Table 2's PID 2) and under position-based gain scheduling (Table 2's three rows), both with
+the paper's scale factors 0.30 (hip) and 0.80 (knee) and overlap compensation. It prints IE, IAE and ISE over one
+period beside the paper's Table 3 and writes metrics.json, the figures (Fig. 5, Fig. 8's simulated sine tracking,
+Fig. 9) and the time series of every run. Every option is checked before the work starts; Ctrl-C stops it with exit
+status 130 and says what was kept.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import pathlib
 import sys
 import time
 
@@ -75,16 +78,48 @@ def table(runs: dict[str, Run]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    try:
+    painter = None
+    try:  # every check before any work: the gains, the video's name and rate, the renderer, the output folder
         custom = outputs.read_gains(args.gains) if args.gains else {}
-        video = render.check_video_path(args.video) if args.video else None
-        out = outputs.new_run_dir(args.out)
-    except ValueError as error:  # OutputError included
+        video = render.video_target(args.video, args.fps, names=("--video", "--fps")) if args.video else None
+        painter = render.open_painter(args.scene) if video is not None else None
+        run_dir = outputs.make_run_dir(args.out)
+    except ValueError as error:  # OutputError and RenderError included
+        if painter is not None:
+            painter.close()
         print(f"error: {error}", file=sys.stderr)
         return 2
-    gait = CycloidGait()
-    wanted = {"pid": ["pid"], "gs": ["gain_scheduled"], "both": ["pid", "gain_scheduled"]}[args.controller]
-    workspaces = Workspaces.paper(custom.get("gain_scheduled"))
+    stage = "during the simulations"
+    try:
+        gait = CycloidGait()
+        wanted = {"pid": ["pid"], "gs": ["gain_scheduled"], "both": ["pid", "gain_scheduled"]}[args.controller]
+        workspaces = Workspaces.paper(custom.get("gain_scheduled"))
+        runs, sine, wall = _simulate(args, custom, gait, workspaces, wanted)
+        stage = f"while writing {run_dir.path}/"
+        doc = _write(args, custom, gait, workspaces, runs, sine, run_dir.path)
+        _report(args, gait, workspaces, runs, doc, run_dir.path, wall)
+        if video is not None and painter is not None:
+            stage = f"while rendering {video}"
+            last = runs[wanted[-1]]
+            written = _render(painter, last, video, args.fps, quiet=args.quiet)
+            print(f"wrote {written} ({LABELS[last.controller]}, {args.fps} fps, cylinders coloured by force)")
+    except KeyboardInterrupt:
+        message = outputs.interrupted(run_dir, stage)
+        if stage.startswith("while rendering") and video is not None and video.exists():
+            video.unlink()  # an unfinished video is of no use
+            message += f"; removed the unfinished {video}"
+        print(message, file=sys.stderr)
+        return 130
+    finally:
+        if painter is not None:
+            painter.close()
+        run_dir.remove_if_empty()  # whatever stopped the run, no empty folder of ours stays behind
+    return 0
+
+
+def _simulate(args: argparse.Namespace, custom: dict[str, object], gait: CycloidGait, workspaces: Workspaces,
+              wanted: list[str]) -> tuple[dict[str, Run], Run, float]:
+    """The walks of the controllers asked for and the sine tracking; the wall time they took, s."""
     steps = int(round(args.cycles * gait.period * 1000)) * len(wanted)
     start = time.perf_counter()
     runs: dict[str, Run] = {}
@@ -93,8 +128,12 @@ def main(argv: list[str] | None = None) -> int:
             runs[name] = walking(name, gait=gait, cycles=args.cycles, scene=args.scene, pid_gains=custom.get("pid"),
                                  workspaces=workspaces, progress=bar.update)
     sine = sine_tracking(scene=args.scene, gains=custom.get("pid"))
-    wall = time.perf_counter() - start
+    return runs, sine, time.perf_counter() - start
 
+
+def _write(args: argparse.Namespace, custom: dict[str, object], gait: CycloidGait, workspaces: Workspaces,
+           runs: dict[str, Run], sine: Run, out: pathlib.Path) -> dict:
+    """metrics.json, the CSV time series and the figures; returns the metrics document."""
     # the borders each joint switches at, paper convention, deg (with a shared selector: the selector's borders)
     chooser = [j if workspaces.selector is None else workspaces.selector for j in range(2)]
     borders = {joint: [float(np.degrees(paper_from_model(np.array([b, b]))[chooser[j]]))
@@ -110,7 +149,12 @@ def main(argv: list[str] | None = None) -> int:
     figures.sine(sine, out / "fig8_sine_tracking.png")
     if len(runs) == 2:
         figures.comparison(runs["pid"], runs["gain_scheduled"], out / "fig9_pid_vs_gain_scheduling.png")
+    return doc
 
+
+def _report(args: argparse.Namespace, gait: CycloidGait, workspaces: Workspaces, runs: dict[str, Run], doc: dict,
+            out: pathlib.Path, wall: float) -> None:
+    """The table, the switches and reversals, and where the files went."""
     print(f"Walking cycle, {args.scene} scene, {args.cycles} cycle(s) of {gait.period:.0f} s per controller; "
           f"criteria over the last period, deg, deg·s, deg²·s (paper Table 3 beside)")
     print(table(runs))
@@ -124,12 +168,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.cycles == 1:
         print("note: with --cycles 1 the metrics include the start-up transient; the paper's figures use a later period")
     print(f"wrote {out}/ (metrics.json, CSV time series, figures); the simulations took {wall:.1f} s")
-    if video is not None:
-        last = runs[wanted[-1]]
-        frames = render.frames_of(args.scene, last.time, last.qpos, last.force, fps=args.fps)
-        written = render.write_video(frames, video, args.fps)
-        print(f"wrote {written} ({LABELS[last.controller]}, {args.fps} fps, cylinders coloured by force)")
-    return 0
+
+
+def _render(painter: render.Painter, run: Run, video: pathlib.Path, fps: int, *, quiet: bool) -> pathlib.Path:
+    """The video of ``run``, with a progress bar over its frames (on stderr, none when ``quiet``)."""
+    count = len(render.frame_times(run.time, fps))
+    frames = render.paint(painter, run.time, run.qpos, run.force, fps=fps)
+    with tqdm(frames, total=count, unit="frame", desc="rendering", disable=quiet, file=sys.stderr) as bar:
+        return render.write_video(bar, video, fps)
 
 
 if __name__ == "__main__":

@@ -8,6 +8,8 @@
   </visual>
   <asset>
     <model name="leg" file="leg.xml"/>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.52 0.66 0.82" rgb2="0.16 0.2 0.26" width="512"
+             height="3072"/>
     <texture name="grid" type="2d" builtin="checker" width="256" height="256" rgb1="0.2 0.3 0.4" rgb2="0.3 0.4 0.5"/>
     <material name="grid" texture="grid" texrepeat="8 8"/>
   </asset>
@@ -19,7 +21,9 @@
             contype="0" conaffinity="0"/>
       <attach model="leg" body="hip_assembly" prefix="leg/"/>
     </body>
-    <camera name="side" pos="0 -1.6 0.75" xyaxes="1 0 0 0 0 1"/>
+    <!-- the video's camera: 1 m from the leg, 10° from above, so the leg fills two thirds of the frame's height with
+         the table above it and the floor behind it -->
+    <camera name="side" pos="0 -0.985 0.95" xyaxes="1 0 0 0 0.174 0.985"/>
   </worldbody>
   <keyframe>
     <key name="home" qpos="-0.35 1.0 0"/>
