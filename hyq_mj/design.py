@@ -32,9 +32,9 @@ def walking_speeds(gait: CycloidGait = CycloidGait(), points: tuple[np.ndarray, 
     """(P, 2) RMS reference speed (rad/s) per joint over the walk's samples whose hip angle is nearest each point
     (the workspaces of gain scheduling, whose borders lie halfway between the points).
 
-    The RMS, the measure valves are sized by, rather than the mean |speed|: at PID 3 the hip's mean speed (0.83
-    rad/s against an RMS of 1.17) opens the valve too little for any PID to settle within 0.5 s (the search's best
-    settles in 0.506 s)."""
+    The RMS, the measure valves are sized by, rather than the mean |speed|: at PID 3 the hip's mean speed (0.91
+    rad/s against an RMS of 1.24 on the fitted gait) opens the valve too little for any PID to settle within 0.5 s
+    (the search's best settles in 0.504 s)."""
     t = np.linspace(0.0, gait.period, 2001)[:-1]
     q = gait.joint_angles(t)
     dq = np.gradient(gait.joint_angles(np.concatenate([t, [gait.period]])), axis=0)[:-1] / (t[1] - t[0])
