@@ -49,3 +49,8 @@ def test_a_bad_gains_object_is_named(tmp_path):
     path.write_text(json.dumps({"gains": [1, 2]}))
     with pytest.raises(outputs.OutputError, match=r"tune.json: gains: expected an object"):
         outputs.read_gains(str(path))
+
+
+def test_the_readme_shows_the_example_file_as_it_is():
+    readme = (EXAMPLE.parent.parent / "README.md").read_text(encoding="utf-8")
+    assert f"```json\n{EXAMPLE.read_text(encoding='utf-8')}```" in readme
