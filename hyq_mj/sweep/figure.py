@@ -1,0 +1,68 @@
+"""The summary figure of a sweep: a metric of each joint against the swept parameters (a bare ``Figure`` on the
+Agg canvas, no pyplot state)."""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+from matplotlib.ticker import EngFormatter
+
+from hyq_mj.experiment import JOINTS
+from hyq_mj.figures import new_figure
+from hyq_mj.sweep.tasks import UNITS
+
+MAX_PANELS = 4  # numeric parameters drawn, at most
+MAX_LINES = 10  # groups drawn as lines; more are drawn as points
+
+
+def summary(table: pd.DataFrame, swept: list[str], metric: str, path: pathlib.Path, *, title: str = "") -> Figure:
+    """``metric`` of the hip (top) and the knee (bottom) against each numeric swept parameter (one column each),
+    one line per combination of the other swept parameters' values; without numeric ones, one bar per row.
+    Rows whose simulation blew up are left out. Saved to ``path`` and returned."""
+    ok = table[table["error"] == ""] if "error" in table else table
+    numeric = [c for c in swept if pd.api.types.is_numeric_dtype(table[c])][:MAX_PANELS]
+    others = [c for c in swept if c not in numeric or len(numeric) > 1]
+    unit = UNITS.get(metric, "")
+    fig = new_figure(figsize=(max(6.4, 4.2 * len(numeric) + 2.0), 6.4))
+    axes = fig.subplots(2, max(1, len(numeric)), squeeze=False)
+    for j, joint in enumerate(JOINTS):
+        column = f"{metric}_{joint}"
+        if not numeric:
+            ax = axes[j, 0]
+            labels = [", ".join(str(r[c]) for c in swept) for _, r in ok.iterrows()]
+            ax.bar(np.arange(len(ok)), ok[column].to_numpy())
+            ax.set_xticks(np.arange(len(ok)), labels, rotation=60, ha="right", fontsize=7)
+            ax.set_ylabel(f"{joint} {metric} ({unit})")
+            continue
+        for k, x in enumerate(numeric):
+            ax = axes[j, k]
+            rest = [c for c in others if c != x]
+            groups = list(ok.groupby(rest, sort=True)) if rest else [((), ok)]
+            lines = len(groups) <= MAX_LINES
+            for key, group in groups:
+                key = key if isinstance(key, tuple) else (key,)
+                label = ", ".join(f"{c} = {v}" for c, v in zip(rest, key)) or None
+                group = group.sort_values(x)
+                style = "o-" if lines and len(group) > 1 else "o"
+                ax.plot(group[x].to_numpy(), group[column].to_numpy(), style, ms=3, label=label if lines else None)
+            ax.set_xlabel(x)
+            span = np.nanmax(np.abs(ok[x].to_numpy(dtype=float))) if len(ok) else 1.0
+            if span >= 1e4 or 0 < span <= 1e-2:  # 10 M rather than 1.0 with 1e7 beside the axis
+                ax.xaxis.set_major_formatter(EngFormatter())
+            ax.set_ylabel(f"{joint} {metric} ({unit})")
+            ax.grid(alpha=0.3)
+            if lines and rest and j == 0 and k == len(numeric) - 1:
+                ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.savefig(path, dpi=120)
+    return fig
+
+
+def swept_columns(table: pd.DataFrame, names: list[str]) -> list[str]:
+    """The columns among ``names`` that take more than one value in ``table``."""
+    return [n for n in names if n in table and table[n].nunique(dropna=False) > 1]
+
