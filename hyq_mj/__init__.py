@@ -12,7 +12,7 @@ from hyq_mj.hydraulics import (  # noqa: E402
     SupplyParams,
     ValveParams,
 )
-from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator  # noqa: E402
+from hyq_mj.engine.simulator import CONTROL_TIMESTEP, Simulator  # noqa: E402
 
 __all__ = [
     "CONTROL_TIMESTEP",

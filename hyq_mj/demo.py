@@ -16,8 +16,8 @@ from hyq_mj.control.pid import PIDGains
 from hyq_mj.control.position import PositionController
 from hyq_mj.engine import rollout
 from hyq_mj.engine.trajectory import Trajectory
-from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
-from hyq_mj.verification import DEADBAND_WIDTH, HOME, TRACKING_GAINS
+from hyq_mj.engine.simulator import CONTROL_TIMESTEP, Simulator
+from hyq_mj.experiments.accuracy import DEADBAND_WIDTH, HOME, TRACKING_GAINS
 
 MOVE = np.radians([20.0, -20.0])  # rad: hip back, knee straighter
 MOVE.flags.writeable = False
@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     gains: PIDGains = controller.pid.gains
     print(f"hyq_mj: HyQ leg, scene '{args.scene}', 1 kHz; PID kp={gains.kp} 1/rad (x10 V) with overlap compensation")
     print("angles in the model convention: hip 0° with the femur straight down, positive swinging back; knee 0° with "
-          "the leg straight, positive flexing (the paper's are offset: see hyq_mj.conventions)")
+          "the leg straight, positive flexing (the paper's are offset: see hyq_mj.leg.conventions)")
     print(f"{'t s':>5} {'hip deg':>8} {'ref':>6} {'knee deg':>9} {'ref':>6} {'hip pA/pB MPa':>14} {'knee pA/pB MPa':>15} "
           f"{'pS MPa':>7} {'spool':>12} {'force N':>13} {'torque N·m':>13}")
     n = int(round((2 * HOLD + TRAVEL) / CONTROL_TIMESTEP))

@@ -19,12 +19,14 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from hyq_mj import figures, outputs, render
+from hyq_mj.figures import experiment as figures
+from hyq_mj.experiments import outputs
+from hyq_mj.figures import video as render
 from hyq_mj.control.paper import TABLE_3
 from hyq_mj.control.scheduling import Workspaces
-from hyq_mj.conventions import paper_from_model
-from hyq_mj.experiment import CONTROLLERS, JOINTS, Run, sine_tracking, walking
-from hyq_mj.trajectory import CycloidGait
+from hyq_mj.leg.conventions import paper_from_model
+from hyq_mj.experiments.tracking import CONTROLLERS, JOINTS, Run, sine_tracking, walking
+from hyq_mj.experiments.gait import CycloidGait
 
 LABELS = {"pid": "PID", "gain_scheduled": "PID with gain scheduling"}
 

@@ -20,12 +20,16 @@ from typing import Callable
 import numpy as np
 from tqdm import tqdm
 
-from hyq_mj import agreement, design, figures_tuning, outputs, valve_bench
+from hyq_mj.design import agreement
+from hyq_mj.design import points as design
+from hyq_mj.figures import tuning as figures_tuning
+from hyq_mj.experiments import outputs
+from hyq_mj.design import valve_bench
 from hyq_mj.control.paper import CLASSIC, FULL_SCALE, SCALE, TABLE_2
 from hyq_mj.control.pid import PIDGains
 from hyq_mj.control.scheduling import Workspaces
-from hyq_mj.experiment import walking
-from hyq_mj.tuning import Specification, discretise, gains_table, step_metrics, tune
+from hyq_mj.experiments.tracking import walking
+from hyq_mj.design.tuning import Specification, discretise, gains_table, step_metrics, tune
 
 SMALL_TRAVEL = np.radians(15.0)  # rad in 1 s on the linear model: the small step
 LARGE_FACTOR = 10.0  # the large step opens the valve this much further

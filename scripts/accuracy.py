@@ -1,7 +1,7 @@
 """Accuracy of the default 1 kHz run against a reference with a 10× finer MuJoCo step and 20× finer hydraulics.
 
 Prints the NRMSE (RMS error over the reference signal's range) of the joint angles and the chamber pressures for
-the two scenarios of ``hyq_mj.verification``. Targets: 1 % on angles, 2 % on pressures.
+the two scenarios of ``hyq_mj.experiments.accuracy``. Targets: 1 % on angles, 2 % on pressures.
 
     python scripts/accuracy.py
 """
@@ -10,8 +10,8 @@ from __future__ import annotations
 
 
 from hyq_mj import Simulator
-from hyq_mj import verification as v
-from hyq_mj.metrics import nrmse
+from hyq_mj.experiments import accuracy as v
+from hyq_mj.experiments.metrics import nrmse
 
 
 def main() -> None:

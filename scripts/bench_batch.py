@@ -18,8 +18,9 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from hyq_mj import Simulator, model
-from hyq_mj.batch import BatchSimulator
+from hyq_mj import Simulator
+from hyq_mj.leg import scenes as model
+from hyq_mj.engine.batch import BatchSimulator
 from hyq_mj.engine import effects as fx
 
 

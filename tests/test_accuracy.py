@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from hyq_mj import Simulator
-from hyq_mj import verification as v
-from hyq_mj.metrics import nrmse
+from hyq_mj.experiments import accuracy as v
+from hyq_mj.experiments.metrics import nrmse
 
 
 @pytest.mark.parametrize("scenario", [v.closed_loop_sine, v.open_loop], ids=["closed_loop_sine", "open_loop"])

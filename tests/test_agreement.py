@@ -6,11 +6,12 @@ import control
 import numpy as np
 import pytest
 
-from hyq_mj import agreement, design
+from hyq_mj.design import agreement
+from hyq_mj.design import points as design
 from hyq_mj.control.paper import CLASSIC, scaled_table
-from hyq_mj.experiment import SINE_CENTRE
-from hyq_mj.linear import operating_point, state_space
-from hyq_mj.simulator import CONTROL_TIMESTEP
+from hyq_mj.experiments.tracking import SINE_CENTRE
+from hyq_mj.design.linear import operating_point, state_space
+from hyq_mj.engine.simulator import CONTROL_TIMESTEP
 from hyq_mj.tune import LARGE_FACTOR, SMALL_TRAVEL
 
 

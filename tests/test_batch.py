@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hyq_mj import FluidParams, FrictionParams, HydraulicParams, Simulator
-from hyq_mj.batch import BatchSimulator
+from hyq_mj.engine.batch import BatchSimulator
 from hyq_mj.engine.effects import PayloadMass as Payload
 
 

@@ -8,7 +8,7 @@ import pathlib
 import numpy as np
 import pytest
 
-from hyq_mj import outputs
+from hyq_mj.experiments import outputs
 from hyq_mj.control.paper import CLASSIC, scaled_table
 from hyq_mj.control.pid import PIDGains
 

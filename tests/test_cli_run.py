@@ -11,7 +11,8 @@ import time
 
 import pytest
 
-from hyq_mj import render, run
+from hyq_mj import run
+from hyq_mj.figures import video as render
 
 
 def _clean_env(**extra: str) -> dict[str, str]:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hyq_mj import HydraulicParams, Simulator
-from hyq_mj.batch import BatchSimulator
+from hyq_mj.engine.batch import BatchSimulator
 from hyq_mj.engine import effects as fx
 from hyq_mj.engine import layout as L
 from hyq_mj.engine.effects.sensors import delayed

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hyq_mj.control.paper import TABLE_3
-from hyq_mj.experiment import walking
+from hyq_mj.experiments.tracking import walking
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +29,7 @@ def test_paper_gains_track_within_a_factor_of_two_of_table_3(runs, controller, j
 
 
 def test_metrics_cover_exactly_one_period(runs):
-    from hyq_mj.metrics import criteria
+    from hyq_mj.experiments.metrics import criteria
 
     run = runs["pid"]
     t = np.concatenate([[0.0], run.time])
@@ -40,7 +40,7 @@ def test_metrics_cover_exactly_one_period(runs):
 
 
 def test_windows_longer_than_the_run_are_an_error():
-    from hyq_mj.experiment import sine_tracking
+    from hyq_mj.experiments.tracking import sine_tracking
 
     with pytest.raises(ValueError, match="window <= duration"):
         sine_tracking(duration=1.5)

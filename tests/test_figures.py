@@ -1,4 +1,4 @@
-"""The figures (hyq_mj.figures, hyq_mj.figures_tuning): built on bare Figure objects without choosing a backend,
+"""The figures (hyq_mj.figures.experiment, hyq_mj.figures.tuning): built on bare Figure objects without choosing a backend,
 legends off the data, Fig. 5's workspaces and points told apart, titles, units and legends that explain the marks;
 and the Fig. 7 fit that follows the phase as well as the magnitude."""
 
@@ -17,14 +17,15 @@ import pytest
 from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 
-from hyq_mj import figures, figures_tuning
-from hyq_mj.agreement import SineComparison, StepComparison
+from hyq_mj.figures import experiment as figures
+from hyq_mj.figures import tuning as figures_tuning
+from hyq_mj.design.agreement import SineComparison, StepComparison
 from hyq_mj.control.paper import FULL_SCALE, OPERATING_POINTS
 from hyq_mj.control.scheduling import Workspaces
-from hyq_mj.conventions import model_from_paper
-from hyq_mj.experiment import Run
-from hyq_mj.trajectory import CycloidGait
-from hyq_mj.valve_bench import FrequencyResponse, fit_third_order_lag, frequency_response, third_order_lag
+from hyq_mj.leg.conventions import model_from_paper
+from hyq_mj.experiments.tracking import Run
+from hyq_mj.experiments.gait import CycloidGait
+from hyq_mj.design.valve_bench import FrequencyResponse, fit_third_order_lag, frequency_response, third_order_lag
 
 PACKAGE = pathlib.Path(figures.__file__).parent
 
@@ -112,7 +113,7 @@ def test_no_module_of_the_package_chooses_a_backend_or_uses_pyplot():
 
 def test_importing_the_figure_modules_leaves_the_backend_alone():
     """A notebook's or a user's backend stays as it was (python-control imports pyplot itself; that chooses none)."""
-    code = "import matplotlib; import hyq_mj.figures, hyq_mj.figures_tuning; print(matplotlib.get_backend())"
+    code = "import matplotlib; import hyq_mj.figures.experiment, hyq_mj.figures.tuning; print(matplotlib.get_backend())"
     env = dict(os.environ, MPLBACKEND="svg")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
     assert out.split()[-1] == "svg"

@@ -6,7 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from hyq_mj import geometry, model
+from hyq_mj.leg import geometry
+from hyq_mj.leg import scenes as model
 
 SAMPLES = 61
 

@@ -10,10 +10,10 @@ import pytest
 
 from hyq_mj import HydraulicParams, Simulator
 from hyq_mj.control.paper import OPERATING_POINTS
-from hyq_mj.conventions import model_from_paper
+from hyq_mj.leg.conventions import model_from_paper
 from hyq_mj.hydraulics.valve import orifice_flow
-from hyq_mj.linear import operating_point, siso, state_space
-from hyq_mj.valve_bench import FrequencyResponse
+from hyq_mj.design.linear import operating_point, siso, state_space
+from hyq_mj.design.valve_bench import FrequencyResponse
 
 POINTS = [model_from_paper(p) for p in OPERATING_POINTS]
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from hyq_mj.metrics import criteria
+from hyq_mj.experiments.metrics import criteria
 
 
 def test_sine_error_over_one_period():

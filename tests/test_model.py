@@ -8,8 +8,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from hyq_mj import HydraulicParams, model
-from hyq_mj.model import LegIndex
+from hyq_mj import HydraulicParams
+from hyq_mj.leg import scenes as model
+from hyq_mj.leg.scenes import LegIndex
 
 
 @pytest.mark.parametrize("scene", model.SCENES)

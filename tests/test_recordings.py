@@ -192,8 +192,8 @@ def test_npz_carries_its_metadata(tmp_path, data):
 
 
 def test_a_run_csv_written_by_the_experiment_is_a_valid_recording(tmp_path):
-    from hyq_mj.experiment import walking
-    from hyq_mj.outputs import write_csv as write_run_csv
+    from hyq_mj.experiments.tracking import walking
+    from hyq_mj.experiments.outputs import write_csv as write_run_csv
 
     run = walking("gain_scheduled", cycles=1)
     path = tmp_path / "gain_scheduled.csv"

@@ -40,7 +40,7 @@ def columns(n: int = 300, *, seed: int = 0) -> dict[str, np.ndarray]:
 
 
 def write_csv(path: pathlib.Path, cols: dict[str, np.ndarray], *, delimiter: str = ",") -> pathlib.Path:
-    """``cols`` as a CSV in the layout of ``hyq_mj.outputs.write_csv``."""
+    """``cols`` as a CSV in the layout of ``hyq_mj.experiments.outputs.write_csv``."""
     names = list(cols)
     lines = [delimiter.join(names)]
     for i in range(len(next(iter(cols.values())))):

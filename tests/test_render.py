@@ -13,8 +13,8 @@ import pytest
 from PIL import Image
 
 from hyq_mj import Simulator
-from hyq_mj.render import Painter, VideoRecorder, force_colour, gif_delays, write_video
-from hyq_mj.trajectory import CycloidGait
+from hyq_mj.figures.video import Painter, VideoRecorder, force_colour, gif_delays, write_video
+from hyq_mj.experiments.gait import CycloidGait
 
 
 def _drive(sim: Simulator, recorder: VideoRecorder | None, steps: int = 500) -> np.ndarray:

@@ -8,7 +8,7 @@ import pytest
 from hyq_mj.control.paper import CLASSIC, TABLE_2, normalised, scaled_table
 from hyq_mj.control.pid import DigitalPID
 from hyq_mj.control.scheduling import GainScheduler, Workspaces
-from hyq_mj.conventions import model_from_paper
+from hyq_mj.leg.conventions import model_from_paper
 
 
 def test_paper_borders_lie_between_the_operating_points():

@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hyq_mj import Simulator, model
+from hyq_mj import Simulator
+from hyq_mj.leg import scenes as model
 
 
 def random_run(scene: str, seed: int, seconds: float = 10.0) -> tuple[Simulator, np.ndarray]:

@@ -11,9 +11,9 @@ import pytest
 from dm_env import specs
 
 from hyq_mj import Simulator, suite
-from hyq_mj.experiment import walking
+from hyq_mj.experiments.tracking import walking
 from hyq_mj.suite import policies
-from hyq_mj.trajectory import forward_kinematics
+from hyq_mj.experiments.gait import forward_kinematics
 
 SEEDS = (0, 1, 2)
 # The shipped policies beat both a zero and a random action by at least this much mean reward per episode; over

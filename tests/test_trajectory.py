@@ -7,8 +7,8 @@ import pytest
 
 from hyq_mj.control.paper import OPERATING_POINTS
 from hyq_mj.control.scheduling import Workspaces
-from hyq_mj.conventions import model_from_paper, paper_from_model
-from hyq_mj.trajectory import (
+from hyq_mj.leg.conventions import model_from_paper, paper_from_model
+from hyq_mj.experiments.gait import (
     FIG5_RANGES_DEG,
     CycloidGait,
     fit_gait,

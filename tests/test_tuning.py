@@ -6,9 +6,9 @@ import control
 import numpy as np
 import pytest
 
-from hyq_mj import design
-from hyq_mj.linear import operating_point, siso
-from hyq_mj.tuning import Specification, _FastLoop, closed_loop, discretise, fast_metrics, pid, step_metrics, tune
+from hyq_mj.design import points as design
+from hyq_mj.design.linear import operating_point, siso
+from hyq_mj.design.tuning import Specification, _FastLoop, closed_loop, discretise, fast_metrics, pid, step_metrics, tune
 
 KNEE = 1
 HIP = 0

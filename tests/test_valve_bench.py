@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hyq_mj import HydraulicParams, ValveParams
-from hyq_mj.valve_bench import frequency_response, pressure_gain
+from hyq_mj.design.valve_bench import frequency_response, pressure_gain
 
 
 def test_blocked_port_frequency_response_has_the_papers_cut_off():

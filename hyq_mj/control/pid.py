@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from hyq_mj import _validate
-from hyq_mj.model import CONTROL_TIMESTEP
+from hyq_mj.leg.scenes import CONTROL_TIMESTEP
 
 
 @dataclasses.dataclass(frozen=True)

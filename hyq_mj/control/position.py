@@ -8,7 +8,7 @@ import numpy as np
 from hyq_mj.control.deadband import InverseDeadband
 from hyq_mj.control.pid import DigitalPID, PIDGains
 from hyq_mj.control.scheduling import GainScheduler, Workspaces
-from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
+from hyq_mj.engine.simulator import CONTROL_TIMESTEP, Simulator
 
 
 class PositionController:

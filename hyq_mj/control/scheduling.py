@@ -8,7 +8,7 @@ import numpy as np
 
 from hyq_mj.control.paper import OPERATING_POINTS, scaled_table
 from hyq_mj.control.pid import PIDGains
-from hyq_mj.conventions import model_from_paper
+from hyq_mj.leg.conventions import model_from_paper
 
 
 @dataclasses.dataclass(frozen=True)

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from hyq_mj import model as leg_model
+from hyq_mj.leg import scenes as leg_model
 from hyq_mj.engine import layout as L
 
 if TYPE_CHECKING:

@@ -7,9 +7,9 @@ import math
 import mujoco
 import numpy as np
 
-from hyq_mj import model as leg_model
+from hyq_mj.leg import scenes as leg_model
 from hyq_mj.engine import layout as L
-from hyq_mj.model import LegIndex
+from hyq_mj.leg.scenes import LegIndex
 
 LIMIT = 1.0  # largest ω·h accepted: measured, the 1 kHz coupling blows up near ω·h = 1.75 under random commands
 GOOD = 0.5  # ω·h of the finer step suggested

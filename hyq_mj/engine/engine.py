@@ -23,8 +23,8 @@ import mujoco.batch
 import numpy as np
 
 from hyq_mj import _validate
-from hyq_mj import model as leg_model
-from hyq_mj.model import CONTROL_TIMESTEP
+from hyq_mj.leg import scenes as leg_model
+from hyq_mj.leg.scenes import CONTROL_TIMESTEP
 from hyq_mj._jit import jit
 from hyq_mj.engine import layout as L
 from hyq_mj.engine import coupling

@@ -1,6 +1,6 @@
 """The compiled hydraulic step: valve spools, chamber pressures and the shared supply over one MuJoCo step.
 
-Coupling with MuJoCo (see ``hyq_mj.simulator``): MuJoCo's semi-implicit Euler step moves the joints from q_n to
+Coupling with MuJoCo (see ``hyq_mj.engine.simulator``): MuJoCo's semi-implicit Euler step moves the joints from q_n to
 q_{n+1} under the hydraulic force F_n. This kernel then integrates the hydraulics over the same interval, with the
 piston displacement taken from MuJoCo's own cylinder (tendon) lengths at both ends, so the oil sees exactly the motion
 the mechanics made, and returns F_{n+1} for the next step. In the staggered (leapfrog) reading of semi-implicit Euler

@@ -8,7 +8,7 @@ import numpy as np
 from hyq_mj.engine import layout as L
 from hyq_mj.hydraulics.params import HydraulicParams
 from hyq_mj.hydraulics.supply import relief_flow
-from hyq_mj.model import LegIndex
+from hyq_mj.leg.scenes import LegIndex
 
 
 def rest_state(model: mujoco.MjModel, data: mujoco.MjData, index: LegIndex, params: HydraulicParams, *,

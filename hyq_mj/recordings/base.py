@@ -82,7 +82,7 @@ class Metadata:
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Recording:
-    """A recording of the leg: T samples, SI units, model convention (``hyq_mj.conventions``), absolute pressures.
+    """A recording of the leg: T samples, SI units, model convention (``hyq_mj.leg.conventions``), absolute pressures.
 
     Attributes:
       time: (T,) s, strictly increasing.

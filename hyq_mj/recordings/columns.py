@@ -1,6 +1,6 @@
 """The column and unit map: which column (or topic) of a lab's file holds which quantity, in which unit.
 
-The canonical names are those of the CSV that ``python -m hyq_mj.run`` writes (``hyq_mj.outputs.CSV_COLUMNS``) plus
+The canonical names are those of the CSV that ``python -m hyq_mj.run`` writes (``hyq_mj.experiments.outputs.CSV_COLUMNS``) plus
 ``slider_height_m``; without a map a file must use them, in SI units, absolute pressures, model convention. A map
 comes from a JSON sidecar beside the file (``<file>.json``, e.g. ``lab.csv.json``) or from a dict passed to ``load``::
 
@@ -19,7 +19,7 @@ comes from a JSON sidecar beside the file (``<file>.json``, e.g. ``lab.csv.json`
 
 Every key is optional. ``units`` gives the unit of each kind of quantity, a column's own ``unit`` (and, for a
 pressure, ``reference``) overrides it. ``angle_convention`` ``"paper"`` reads hip angles from the horizontal
-(``hyq_mj.conventions``). ``topics`` and ``joint_names`` are for bags (``hyq_mj.recordings.rosbag``).
+(``hyq_mj.leg.conventions``). ``topics`` and ``joint_names`` are for bags (``hyq_mj.recordings.rosbag``).
 """
 
 from __future__ import annotations
@@ -169,7 +169,7 @@ class ColumnMap:
 
     def to_si(self, key: str, raw: np.ndarray) -> np.ndarray:
         """(N,) values of ``key`` as the file gives them -> SI units, absolute pressure, model convention."""
-        from hyq_mj.conventions import HIP_OFFSET
+        from hyq_mj.leg.conventions import HIP_OFFSET
 
         spec = self.specs[key]
         kind = FIELDS[key]

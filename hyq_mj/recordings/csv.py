@@ -1,6 +1,6 @@
 """CSV recordings: a header line of column names, then one row per sample.
 
-The canonical layout is what ``python -m hyq_mj.run`` writes (``hyq_mj.outputs.CSV_COLUMNS``); other layouts come
+The canonical layout is what ``python -m hyq_mj.run`` writes (``hyq_mj.experiments.outputs.CSV_COLUMNS``); other layouts come
 through a column and unit map (``hyq_mj.recordings.columns``). The delimiter is the map's or, failing that, the first
 of ``,`` ``;`` tab found in the header (else whitespace). Lines starting with ``#`` and blank lines are skipped; an
 empty cell is a missing value. Columns besides the canonical ones are kept in ``metadata.extras`` if numeric.

@@ -25,7 +25,7 @@ class Limits:
     """What validation accepts.
 
     Attributes:
-      joint_range: (2, 2) [joint, low/high] rad (``hyq_mj.model.load(scene)[1].joint_range``).
+      joint_range: (2, 2) [joint, low/high] rad (``hyq_mj.leg.scenes.load(scene)[1].joint_range``).
       angle_margin: how far beyond the joint range an angle may lie, rad.
       command_tolerance: how far beyond ±1 a normalised command may lie.
       max_nan_run: the longest run of missing values that is filled, samples.
@@ -64,7 +64,7 @@ class Limits:
 
 def limits_for(scene: str | None) -> Limits:
     """The default limits with the joint range of ``scene`` (``"fixed"`` if unknown)."""
-    from hyq_mj.model import load
+    from hyq_mj.leg.scenes import load
 
     return Limits(joint_range=load(scene or "fixed")[1].joint_range)
 

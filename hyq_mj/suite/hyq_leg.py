@@ -55,12 +55,12 @@ from dm_control.suite import base
 from dm_control.utils import containers, rewards
 from dm_env import specs
 
-from hyq_mj import model as leg_model
-from hyq_mj.geometry import JOINT_RANGE
+from hyq_mj.leg import scenes as leg_model
+from hyq_mj.leg.geometry import JOINT_RANGE
 from hyq_mj.hydraulics.params import HydraulicParams
-from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
-from hyq_mj.trajectory import CycloidGait
-from hyq_mj.verification import HOME
+from hyq_mj.engine.simulator import CONTROL_TIMESTEP, Simulator
+from hyq_mj.experiments.gait import CycloidGait
+from hyq_mj.experiments.accuracy import HOME
 
 SUITE = containers.TaggedTasks()
 DEFAULT_TIME_LIMIT = 4.0  # s, track_walk: two walking cycles
@@ -329,7 +329,7 @@ class TrackWalk(_LegTask):
 
     def __init__(self, gait: CycloidGait = CycloidGait(), random=None) -> None:
         if not isinstance(gait, CycloidGait):
-            raise TypeError(f"gait must be a hyq_mj.trajectory.CycloidGait, got {type(gait).__name__}")
+            raise TypeError(f"gait must be a hyq_mj.experiments.gait.CycloidGait, got {type(gait).__name__}")
         self.gait = gait
         self._cache = (np.nan, np.zeros(2))
         super().__init__(random=random)

@@ -23,7 +23,7 @@ from hyq_mj.control.paper import CLASSIC, scaled_table
 from hyq_mj.control.pid import PIDGains
 from hyq_mj.control.position import PositionController
 from hyq_mj.control.scheduling import Workspaces
-from hyq_mj.trajectory import forward_kinematics, inverse_kinematics
+from hyq_mj.experiments.gait import forward_kinematics, inverse_kinematics
 
 Reference = Callable[[dm_env.TimeStep], np.ndarray]
 

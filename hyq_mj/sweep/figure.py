@@ -10,8 +10,8 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import EngFormatter
 
-from hyq_mj.experiment import JOINTS
-from hyq_mj.figures import new_figure
+from hyq_mj.experiments.tracking import JOINTS
+from hyq_mj.figures.experiment import new_figure
 from hyq_mj.sweep.tasks import UNITS
 
 MAX_PANELS = 4  # numeric parameters drawn, at most

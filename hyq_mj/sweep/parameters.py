@@ -23,10 +23,10 @@ import numbers
 import re
 from typing import Mapping
 
-from hyq_mj import model as leg_model
+from hyq_mj.leg import scenes as leg_model
 from hyq_mj.engine.effects import EFFECTS, Effect, Key
 from hyq_mj.engine.effects.base import SHAPES
-from hyq_mj.experiment import CONTROLLERS
+from hyq_mj.experiments.tracking import CONTROLLERS
 from hyq_mj.hydraulics.cylinder import CylinderParams
 from hyq_mj.hydraulics.fluid import FluidParams
 from hyq_mj.hydraulics.friction import FrictionParams

@@ -42,8 +42,8 @@ from typing import Mapping
 
 import numpy as np
 
-from hyq_mj import model as leg_model
-from hyq_mj.metrics import Criteria
+from hyq_mj.leg import scenes as leg_model
+from hyq_mj.experiments.metrics import Criteria
 from hyq_mj.sweep import cluster
 from hyq_mj.sweep.errors import SweepError
 from hyq_mj.sweep.parameters import Target, check_value, parse, settings

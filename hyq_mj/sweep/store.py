@@ -25,7 +25,7 @@ from typing import Callable
 
 import pandas as pd
 
-from hyq_mj import outputs
+from hyq_mj.experiments import outputs
 from hyq_mj.sweep.errors import SweepError
 from hyq_mj.sweep.tasks import ChunkResult
 

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 from hyq_mj.engine.effects.base import Effect, Parameter
-from hyq_mj.model import CONTROL_TIMESTEP
+from hyq_mj.leg.scenes import CONTROL_TIMESTEP
 
 if TYPE_CHECKING:
     from hyq_mj.engine.trajectory import Trajectory

@@ -14,13 +14,13 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from hyq_mj.agreement import SineComparison, StepComparison
+from hyq_mj.design.agreement import SineComparison, StepComparison
 from hyq_mj.control.paper import FULL_SCALE
-from hyq_mj.conventions import paper_from_model
-from hyq_mj.design import PointDesign
-from hyq_mj.figures import new_figure
-from hyq_mj.tuning import Specification, closed_loop, discretise
-from hyq_mj.valve_bench import FrequencyResponse
+from hyq_mj.leg.conventions import paper_from_model
+from hyq_mj.design.points import PointDesign
+from hyq_mj.figures.experiment import new_figure
+from hyq_mj.design.tuning import Specification, closed_loop, discretise
+from hyq_mj.design.valve_bench import FrequencyResponse
 
 JOINTS = ("hip", "knee")
 POINT_NAMES = ("PID 1", "PID 2", "PID 3")

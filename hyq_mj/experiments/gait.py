@@ -11,8 +11,8 @@ import scipy.optimize
 
 from hyq_mj import _validate
 from hyq_mj.control.paper import OPERATING_POINTS
-from hyq_mj.conventions import HIP_OFFSET
-from hyq_mj.geometry import JOINT_RANGE
+from hyq_mj.leg.conventions import HIP_OFFSET
+from hyq_mj.leg.geometry import JOINT_RANGE
 
 FEMUR = 0.3  # m, paper §2.1
 TIBIA = 0.3  # m, paper §2.1

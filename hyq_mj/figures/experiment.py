@@ -17,9 +17,9 @@ from matplotlib.patches import Patch
 
 from hyq_mj.control.paper import OPERATING_POINTS
 from hyq_mj.control.scheduling import Workspaces
-from hyq_mj.conventions import paper_from_model
-from hyq_mj.experiment import Run
-from hyq_mj.trajectory import CycloidGait, gait_agreement
+from hyq_mj.leg.conventions import paper_from_model
+from hyq_mj.experiments.tracking import Run
+from hyq_mj.experiments.gait import CycloidGait, gait_agreement
 
 # PID 1 green, PID 2 white in the paper (light grey here, so that it shows against the page), PID 3 yellow
 WORKSPACE_COLOURS = ("#b7e1a1", "#dcdcdc", "#fff2a8")

@@ -12,12 +12,12 @@ from hyq_mj.control.paper import CLASSIC, scaled_table
 from hyq_mj.control.pid import PIDGains
 from hyq_mj.control.position import PositionController
 from hyq_mj.control.scheduling import Workspaces
-from hyq_mj.conventions import model_from_paper
+from hyq_mj.leg.conventions import model_from_paper
 from hyq_mj.engine import rollout
 from hyq_mj.engine.trajectory import Trajectory
-from hyq_mj.metrics import Criteria, criteria
-from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
-from hyq_mj.trajectory import CycloidGait
+from hyq_mj.experiments.metrics import Criteria, criteria
+from hyq_mj.engine.simulator import CONTROL_TIMESTEP, Simulator
+from hyq_mj.experiments.gait import CycloidGait
 
 CONTROLLERS = ("pid", "gain_scheduled")
 JOINTS = ("hip", "knee")

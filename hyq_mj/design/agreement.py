@@ -3,7 +3,7 @@ closed-loop sine tracking of the paper's Fig. 8 on both.
 
 A command step starts from the leg at rest at ``q0`` with the spool brought slowly to the edge of its overlap (the
 valve closed, no flow), then opens the valve by ``opening`` (a fraction of the nominal opening, the compensated
-command of the linear model) and holds it. The linear model is ``hyq_mj.linear.state_space`` at the leg's state
+command of the linear model) and holds it. The linear model is ``hyq_mj.design.linear.state_space`` at the leg's state
 just before the step, with the flow gains of the metering edges that the step opens (``direction``), and the hip-knee
 coupling; both are compared on the stepped joint's angle change.
 """
@@ -19,13 +19,13 @@ from hyq_mj import _validate
 from hyq_mj.control.paper import CLASSIC, scaled_table
 from hyq_mj.control.pid import DigitalPID, PIDGains
 from hyq_mj.engine import rollout
-from hyq_mj.experiment import SINE_CENTRE, sine_tracking
-from hyq_mj.geometry import JOINT_RANGE
+from hyq_mj.experiments.tracking import SINE_CENTRE, sine_tracking
+from hyq_mj.leg.geometry import JOINT_RANGE
 from hyq_mj.hydraulics.params import HydraulicParams
-from hyq_mj.metrics import nrmse
-from hyq_mj.linear import STATE_NAMES, OperatingPoint, operating_point, state_space
-from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
-from hyq_mj.tuning import pid
+from hyq_mj.experiments.metrics import nrmse
+from hyq_mj.design.linear import STATE_NAMES, OperatingPoint, operating_point, state_space
+from hyq_mj.engine.simulator import CONTROL_TIMESTEP, Simulator
+from hyq_mj.design.tuning import pid
 
 APPROACH = 0.3  # s: the spool is ramped to the overlap edge over 60 % of this, then held
 
@@ -170,7 +170,7 @@ def linear_tracking(op: OperatingPoint, gains: PIDGains, reference: np.ndarray, 
 
 
 def sine_comparison(*, gains: PIDGains | None = None, duration: float = 4.0) -> SineComparison:
-    """The sine of ``hyq_mj.experiment.sine_tracking`` (±10° at 0.5 Hz about PID 2's point) under the same PID on
+    """The sine of ``hyq_mj.experiments.tracking.sine_tracking`` (±10° at 0.5 Hz about PID 2's point) under the same PID on
     the simulator and on the linear model about that point, valve closed (the paper's linear model)."""
     gains = scaled_table()[CLASSIC] if gains is None else gains
     run = sine_tracking(duration=duration, gains=gains)

@@ -1,7 +1,7 @@
 """PID tuning on the linear model to the paper's step specification (§4.1): rise time to 80 % within 0.3 s, settling
 to 5 % within 0.5 s, overshoot at most 10 %.
 
-The loop is the one that runs on the simulator, in discrete time: the plant (``hyq_mj.linear.siso``) under a
+The loop is the one that runs on the simulator, in discrete time: the plant (``hyq_mj.design.linear.siso``) under a
 zero-order hold at the 1 ms control step, and the digital PID of eq. 17-19 exactly,
 
     C(z) = kp + ki·Ts/2·(z + 1)/(z - 1) + kd·(z - 1)/(Ts·z),

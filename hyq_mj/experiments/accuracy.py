@@ -11,7 +11,7 @@ import numpy as np
 from hyq_mj.control.pid import PIDGains
 from hyq_mj.control.position import PositionController
 from hyq_mj.engine import rollout
-from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
+from hyq_mj.engine.simulator import CONTROL_TIMESTEP, Simulator
 
 HOME = np.radians([-30.0, 60.0])  # rad: the posture both scenarios start from and move around
 HOME.flags.writeable = False

@@ -19,11 +19,11 @@ import scipy.optimize
 
 from hyq_mj import _validate
 from hyq_mj.control.paper import OPERATING_POINTS
-from hyq_mj.conventions import model_from_paper
+from hyq_mj.leg.conventions import model_from_paper
 from hyq_mj.hydraulics.params import HydraulicParams
-from hyq_mj.linear import operating_point, siso
-from hyq_mj.trajectory import CycloidGait
-from hyq_mj.tuning import Specification, StepMetrics, Tuning, discretise, step_metrics, tune
+from hyq_mj.design.linear import operating_point, siso
+from hyq_mj.experiments.gait import CycloidGait
+from hyq_mj.design.tuning import Specification, StepMetrics, Tuning, discretise, step_metrics, tune
 
 POINTS = tuple(model_from_paper(p) for p in OPERATING_POINTS)  # rad, model convention
 

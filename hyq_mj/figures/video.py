@@ -18,8 +18,8 @@ import mujoco
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from hyq_mj import model as leg_model
-from hyq_mj.simulator import CONTROL_TIMESTEP, Simulator
+from hyq_mj.leg import scenes as leg_model
+from hyq_mj.engine.simulator import CONTROL_TIMESTEP, Simulator
 
 FORMATS = (".mp4", ".gif")
 RATES = (30, 60)  # frames per second

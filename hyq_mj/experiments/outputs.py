@@ -11,8 +11,8 @@ import numpy as np
 
 from hyq_mj.control.pid import PIDGains
 from hyq_mj.control.paper import FULL_SCALE, normalised
-from hyq_mj.experiment import JOINTS, Run
-from hyq_mj.metrics import UNITS
+from hyq_mj.experiments.tracking import JOINTS, Run
+from hyq_mj.experiments.metrics import UNITS
 
 CSV_COLUMNS = (
     "time_s", "ref_hip_rad", "ref_knee_rad", "q_hip_rad", "q_knee_rad", "u_hip", "u_knee",

@@ -35,7 +35,7 @@ import scipy.optimize
 from hyq_mj import _validate
 from hyq_mj.hydraulics.params import HydraulicParams
 from hyq_mj.hydraulics.valve import orifice_flow
-from hyq_mj.simulator import Simulator
+from hyq_mj.engine.simulator import Simulator
 
 STATE_NAMES = (
     "z_hip", "dz_hip", "z_knee", "dz_knee", "pA_hip", "pB_hip", "pA_knee", "pB_knee",
@@ -253,7 +253,7 @@ def siso(op: OperatingPoint, joint: int, *, params: HydraulicParams | None = Non
 
     With ``valve=None`` the valve is the simulator's spool: a 6th-order transfer function (spool 2, chambers 2,
     joint 2). ``valve`` replaces the spool by another model of the opening over the command with unit DC gain, such
-    as the third-order lag fitted on the valve bench (``hyq_mj.valve_bench.FrequencyResponse.transfer_function``),
+    as the third-order lag fitted on the valve bench (``hyq_mj.design.valve_bench.FrequencyResponse.transfer_function``),
     which is how the paper built its linear model (§5, Fig. 4): a 7th-order transfer function.
     """
     if joint not in (0, 1):

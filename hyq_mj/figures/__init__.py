@@ -1,0 +1,1 @@
+"""Figures (matplotlib's object API, no global state) and headless video."""
