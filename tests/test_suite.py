@@ -43,7 +43,7 @@ def _mean_reward(task: str, seed: int, policy: str) -> float:
     act = {
         "zero": lambda ts: np.zeros(spec.shape),
         "random": lambda ts: rng.uniform(spec.minimum, spec.maximum),
-        "pid": policies.pid(env),
+        "pid": policies.classic(env),
         "gain_scheduled": policies.gain_scheduled(env),
     }[policy]
     ts = env.reset()
@@ -324,19 +324,19 @@ def test_a_policy_needs_a_reference():
 
 def test_policies_use_the_environment_control_step():
     env = suite.load("hyq_leg", "hold", environment_kwargs={"control_timestep": 0.004})
-    assert policies.pid(env).controller.pid.sample_time == pytest.approx(0.004)
+    assert policies.classic(env).controller.pid.sample_time == pytest.approx(0.004)
 
 
 def test_policies_reset_on_the_first_step():
     env = suite.load("hyq_leg", "hold", task_kwargs={"random": 0})
-    policy = policies.pid(env)
+    policy = policies.classic(env)
     ts = env.reset()
     first = policy(ts)
     for _ in range(200):
         ts = env.step(policy(ts))
     ts = env.reset()
     env2 = suite.load("hyq_leg", "hold", task_kwargs={"random": 0})
-    policy2 = policies.pid(env2)
+    policy2 = policies.classic(env2)
     env2.reset()
     ts2 = env2.reset()  # the same second episode from a fresh policy
     np.testing.assert_array_equal(policy(ts), policy2(ts2))

@@ -8,7 +8,7 @@ import pytest
 
 from hyq_mj.design import points as design
 from hyq_mj.design.linear import operating_point, siso
-from hyq_mj.design.tuning import Specification, _FastLoop, closed_loop, discretise, fast_metrics, pid, step_metrics, tune
+from hyq_mj.design.tuning import Specification, _FastLoop, closed_loop, discretise, fast_metrics, pid_transfer_function, step_metrics, tune
 
 KNEE = 1
 HIP = 0
@@ -38,7 +38,7 @@ def test_fast_loop_matches_python_control(knee_plants):
     assert overshoot == pytest.approx(info.overshoot, abs=1e-6)
     # the peak sensitivity against python-control's frequency response of the loop
     w = np.geomspace(0.1, np.pi / 1e-3, 2000)
-    loop = control.ss(pid(*gains)) * plant
+    loop = control.ss(pid_transfer_function(*gains)) * plant
     s = 1.0 / (1.0 + control.frequency_response(loop, w).complex)
     assert fast.sensitivity(np.array(gains)) == pytest.approx(np.max(np.abs(s)), rel=2e-2)
     assert fast.step(np.array([50.0, 0.0, 0.0])) is None  # far too much gain: unstable, rejected

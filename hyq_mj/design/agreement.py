@@ -25,7 +25,7 @@ from hyq_mj.hydraulics.params import HydraulicParams
 from hyq_mj.experiments.metrics import nrmse
 from hyq_mj.design.linear import STATE_NAMES, OperatingPoint, operating_point, state_space
 from hyq_mj.engine.simulator import CONTROL_TIMESTEP, Simulator
-from hyq_mj.design.tuning import pid
+from hyq_mj.design.tuning import pid_transfer_function
 
 APPROACH = 0.3  # s: the spool is ramped to the overlap edge over 60 % of this, then held
 
@@ -181,5 +181,5 @@ def sine_comparison(*, gains: PIDGains | None = None, duration: float = 4.0) -> 
 
 def _pid_mimo(gains: PIDGains, polarity: np.ndarray) -> control.StateSpace:
     """The two digital PIDs (eq. 17-19) with the valve polarity, side by side (discrete)."""
-    return control.append(*(control.ss(polarity[j] * pid(gains.kp[j], gains.ki[j], gains.kd[j], CONTROL_TIMESTEP))
+    return control.append(*(control.ss(polarity[j] * pid_transfer_function(gains.kp[j], gains.ki[j], gains.kd[j], CONTROL_TIMESTEP))
                             for j in range(2)))

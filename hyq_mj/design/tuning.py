@@ -76,7 +76,7 @@ class StepMetrics:
         return spec.ratios(self.rise_time, self.settling_time, self.overshoot) <= 1.0
 
 
-def pid(kp: float, ki: float, kd: float, sample_time: float = SAMPLE_TIME) -> control.TransferFunction:
+def pid_transfer_function(kp: float, ki: float, kd: float, sample_time: float = SAMPLE_TIME) -> control.TransferFunction:
     """The digital PID of eq. 17-19 as a discrete transfer function from error (rad) to command."""
     z = control.tf([1.0, 0.0], [1.0], sample_time)
     return kp + ki * sample_time / 2 * (z + 1) / (z - 1) + kd * (z - 1) / (sample_time * z)
@@ -90,7 +90,7 @@ def discretise(plant: control.TransferFunction | control.StateSpace,
 
 def closed_loop(plant_d: control.StateSpace, gains: tuple[float, float, float]) -> control.StateSpace:
     """Reference to angle, the PID in the forward path and unit feedback (discrete)."""
-    return control.feedback(control.ss(pid(*gains, plant_d.dt)) * plant_d, 1)
+    return control.feedback(control.ss(pid_transfer_function(*gains, plant_d.dt)) * plant_d, 1)
 
 
 def step_metrics(plant_d: control.StateSpace, gains: tuple[float, float, float], *,

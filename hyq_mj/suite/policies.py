@@ -97,7 +97,7 @@ class ControllerPolicy:
         return self.controller(reference, time_step.observation["joint_angles"])
 
 
-def pid(env: control.Environment, gains: PIDGains | None = None, **options) -> ControllerPolicy:
+def classic(env: control.Environment, gains: PIDGains | None = None, **options) -> ControllerPolicy:
     """The classic digital PID: Table 2's PID 2 × the scale factors unless ``gains`` are given."""
     return ControllerPolicy(env, scaled_table()[CLASSIC] if gains is None else gains, **options)
 
