@@ -23,7 +23,6 @@ import numbers
 import re
 from typing import Mapping
 
-from hyq_mj.leg import scenes as leg_model
 from hyq_mj.engine.effects import EFFECTS, Effect, Key
 from hyq_mj.engine.effects.base import SHAPES
 from hyq_mj.experiments.tracking import CONTROLLERS
@@ -33,12 +32,13 @@ from hyq_mj.hydraulics.friction import FrictionParams
 from hyq_mj.hydraulics.params import HydraulicParams
 from hyq_mj.hydraulics.supply import SupplyParams
 from hyq_mj.hydraulics.valve import ValveParams
+from hyq_mj.leg import scenes
 from hyq_mj.sweep.errors import SweepError
 
 RECORDS: dict[str, type] = {"fluid": FluidParams, "supply": SupplyParams, "valve": ValveParams,
                             "cylinder": CylinderParams, "friction": FrictionParams}
 PER_JOINT = ("valve", "cylinder", "friction")
-JOINTS = leg_model.JOINTS
+JOINTS = scenes.JOINTS
 GAIN_SCALE_LIMIT = 10.0  # the largest factor on the paper's gains accepted
 _NAME = re.compile(r"^([A-Za-z_][A-Za-z0-9_.]*?)(?:\[([^\]]*)\])?$")
 
@@ -166,8 +166,8 @@ def check_value(target: Target, value: object) -> object:
             raise SweepError(f"controller must be one of {', '.join(CONTROLLERS)}, got {value!r}")
         return value
     if target.kind == "scene":
-        if value not in leg_model.SCENES:
-            raise SweepError(f"scene must be one of {', '.join(leg_model.SCENES)}, got {value!r}")
+        if value not in scenes.SCENES:
+            raise SweepError(f"scene must be one of {', '.join(scenes.SCENES)}, got {value!r}")
         return value
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(float(value)):
         raise SweepError(f"{target.name} must be a finite number{_in(target)}, got {value!r}")

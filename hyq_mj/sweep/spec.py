@@ -42,8 +42,8 @@ from typing import Mapping
 
 import numpy as np
 
-from hyq_mj.leg import scenes as leg_model
 from hyq_mj.experiments.metrics import Criteria
+from hyq_mj.leg import scenes
 from hyq_mj.sweep import cluster
 from hyq_mj.sweep.errors import SweepError
 from hyq_mj.sweep.parameters import Target, check_value, parse, settings
@@ -185,7 +185,7 @@ def from_dict(document: object, *, source: str = "memory", folder: pathlib.Path 
     if "description" in d and not isinstance(d["description"], str):
         raise SweepError("description must be a string")
     experiment, recorded_scene = _experiment(d, folder)
-    scene = _choice(d.get("scene", recorded_scene or "fixed"), "scene", leg_model.SCENES)
+    scene = _choice(d.get("scene", recorded_scene or "fixed"), "scene", scenes.SCENES)
     controller = _choice(d.get("controller", "pid"), "controller", ("pid", "gain_scheduled"))
     design = _choice(d.get("design", "grid"), "design", DESIGNS)
     samples = seed = 0
@@ -246,7 +246,7 @@ def _experiment(d: Mapping, folder: pathlib.Path) -> tuple[Experiment, str | Non
     if duration is not None and duration > length + 1e-9:
         raise SweepError(f"duration = {duration:g} s is longer than the recording ({length:g} s)")
     digest = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else _folder_digest(path)
-    scene = recording.metadata.scene if recording.metadata.scene in leg_model.SCENES else None
+    scene = recording.metadata.scene if recording.metadata.scene in scenes.SCENES else None
     return Experiment(kind, duration=duration, recording=str(path), digest=digest), scene
 
 

@@ -21,14 +21,14 @@ from hyq_mj.engine import BlowUpError, Engine
 from hyq_mj.engine.rest import lever_arms
 from hyq_mj.engine.rollout import InitialState, closed_loop, rollout
 from hyq_mj.engine.trajectory import Trajectory
+from hyq_mj.experiments.gait import CycloidGait
+from hyq_mj.experiments.metrics import criteria, nrmse
+from hyq_mj.experiments.outputs import CSV_COLUMNS
 from hyq_mj.experiments.tracking import JOINTS, SINE_AMPLITUDE, SINE_CENTRE, SINE_FREQUENCY
 from hyq_mj.hydraulics.params import HydraulicParams
-from hyq_mj.experiments.metrics import criteria, nrmse
 from hyq_mj.leg.scenes import CONTROL_TIMESTEP
-from hyq_mj.experiments.outputs import CSV_COLUMNS
 from hyq_mj.sweep.parameters import Settings
 from hyq_mj.sweep.spec import METRICS, Experiment
-from hyq_mj.experiments.gait import CycloidGait
 
 SERIES = CSV_COLUMNS  # the time series' columns: those of ``python -m hyq_mj.run``'s CSV files (a recording's)
 UNITS = {"IE": "deg·s", "IAE": "deg·s", "ISE": "deg²·s", "RMS": "deg", "max": "deg", "nrmse": "1",
