@@ -73,3 +73,14 @@ def test_positive_cylinder_force_extends_both_joints():
     assert d.qfrc_actuator[idx.dof[0]] > 0  # hip swings back (extension)
     assert d.qfrc_actuator[idx.dof[1]] < 0  # knee straightens (extension)
     assert math.isfinite(d.qacc.sum())
+
+
+def test_link_lengths_and_joint_ranges_come_from_the_mjcf():
+    from hyq_mj.experiments import gait
+    from hyq_mj.leg import geometry, scenes
+
+    leg = scenes.leg()
+    assert (leg.femur, leg.tibia) == (0.3, 0.3)  # paper §2.1
+    assert (gait.FEMUR, gait.TIBIA) == (leg.femur, leg.tibia)
+    np.testing.assert_array_equal(gait.JOINT_RANGE, leg.joint_range)
+    np.testing.assert_allclose(leg.joint_range, geometry.JOINT_RANGE, atol=1e-12)  # IROS10 Table I

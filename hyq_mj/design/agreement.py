@@ -20,7 +20,7 @@ from hyq_mj.control.paper import CLASSIC, scaled_table
 from hyq_mj.control.pid import DigitalPID, PIDGains
 from hyq_mj.engine import rollout
 from hyq_mj.experiments.tracking import SINE_CENTRE, sine_tracking
-from hyq_mj.leg.geometry import JOINT_RANGE
+from hyq_mj.experiments.gait import JOINT_RANGE
 from hyq_mj.hydraulics.params import HydraulicParams
 from hyq_mj.experiments.metrics import nrmse
 from hyq_mj.design.linear import STATE_NAMES, OperatingPoint, operating_point, state_space

@@ -12,10 +12,13 @@ import scipy.optimize
 from hyq_mj import _validate
 from hyq_mj.control.paper import OPERATING_POINTS
 from hyq_mj.leg.conventions import HIP_OFFSET
-from hyq_mj.leg.geometry import JOINT_RANGE
+from hyq_mj.leg import scenes
 
-FEMUR = 0.3  # m, paper §2.1
-TIBIA = 0.3  # m, paper §2.1
+_LEG = scenes.leg()
+FEMUR = _LEG.femur  # m, from the MJCF (paper §2.1: 0.3)
+TIBIA = _LEG.tibia  # m, from the MJCF (paper §2.1: 0.3)
+JOINT_RANGE = _LEG.joint_range  # rad, from the MJCF
+JOINT_RANGE.flags.writeable = False
 # Fig. 5's joint ranges as the datasheet reads them off the figure, paper convention, deg: (min, max) of hip, knee
 FIG5_RANGES_DEG = ((31.0, 99.0), (39.0, 88.0))
 

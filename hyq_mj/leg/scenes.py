@@ -52,6 +52,8 @@ class LegIndex:
       joint_range: (2, 2) joint limits in rad.
       closed_length: (2,) cylinder pin-to-pin length at zero stroke, m (lower end of the tendon range).
       stroke: (2,) cylinder stroke, m (span of the tendon range).
+      femur: hip to knee axis, m (the tibia body's offset).
+      tibia: knee axis to the foot's centre, m (the foot body's offset).
     """
 
     qpos: np.ndarray
@@ -66,6 +68,8 @@ class LegIndex:
     joint_range: np.ndarray
     closed_length: np.ndarray
     stroke: np.ndarray
+    femur: float
+    tibia: float
 
     @classmethod
     def of(cls, model: mujoco.MjModel) -> "LegIndex":
@@ -94,7 +98,14 @@ class LegIndex:
             joint_range=model.jnt_range[joints].copy(),
             closed_length=ranges[:, 0].copy(),
             stroke=(ranges[:, 1] - ranges[:, 0]).copy(),
+            femur=float(np.linalg.norm(model.body_pos[ident(mujoco.mjtObj.mjOBJ_BODY, "tibia")])),
+            tibia=float(np.linalg.norm(model.body_pos[ident(mujoco.mjtObj.mjOBJ_BODY, "foot")])),
         )
+
+
+def leg() -> LegIndex:
+    """The leg's index on the fixed scene: link lengths and joint ranges as the MJCF gives them (their one home)."""
+    return load("fixed")[1]
 
 
 def load(scene: str) -> tuple[mujoco.MjModel, LegIndex]:

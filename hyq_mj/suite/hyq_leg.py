@@ -56,7 +56,7 @@ from dm_control.utils import containers, rewards
 from dm_env import specs
 
 from hyq_mj.leg import scenes as leg_model
-from hyq_mj.leg.geometry import JOINT_RANGE
+from hyq_mj.experiments.gait import JOINT_RANGE
 from hyq_mj.hydraulics.params import HydraulicParams
 from hyq_mj.engine.simulator import CONTROL_TIMESTEP, Simulator
 from hyq_mj.experiments.gait import CycloidGait
