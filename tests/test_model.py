@@ -84,3 +84,14 @@ def test_link_lengths_and_joint_ranges_come_from_the_mjcf():
     assert (gait.FEMUR, gait.TIBIA) == (leg.femur, leg.tibia)
     np.testing.assert_array_equal(gait.JOINT_RANGE, leg.joint_range)
     np.testing.assert_allclose(leg.joint_range, geometry.JOINT_RANGE, atol=1e-12)  # IROS10 Table I
+
+
+def test_one_home_posture_the_keyframe():
+    from hyq_mj.experiments.accuracy import HOME
+
+    np.testing.assert_array_equal(model.home("fixed"), np.radians([-30.0, 60.0]))
+    np.testing.assert_array_equal(model.home("slider"), model.home("fixed"))
+    np.testing.assert_array_equal(HOME, model.home())
+    from hyq_mj import Simulator
+
+    np.testing.assert_array_equal(Simulator().q, HOME)  # a reset without q starts there

@@ -12,8 +12,9 @@ from hyq_mj.control.pid import PIDGains
 from hyq_mj.control.position import PositionController
 from hyq_mj.engine import rollout
 from hyq_mj.engine.simulator import CONTROL_TIMESTEP, Simulator
+from hyq_mj.leg import scenes
 
-HOME = np.radians([-30.0, 60.0])  # rad: the posture both scenarios start from and move around
+HOME = scenes.home()  # rad: the keyframe's posture (-30°, 60°), which both scenarios start from and move around
 HOME.flags.writeable = False
 SINE_AMPLITUDE = math.radians(15.0)  # rad
 SINE_FREQUENCY = 0.5  # Hz

@@ -103,6 +103,12 @@ class LegIndex:
         )
 
 
+def home(scene: str = "fixed") -> np.ndarray:
+    """(2,) the hip and knee angles of the scene's ``home`` keyframe, rad: the leg's one home posture."""
+    model, index = load(scene)
+    return model.key_qpos[0, index.qpos].copy()
+
+
 def leg() -> LegIndex:
     """The leg's index on the fixed scene: link lengths and joint ranges as the MJCF gives them (their one home)."""
     return load("fixed")[1]

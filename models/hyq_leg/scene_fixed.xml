@@ -26,6 +26,6 @@
     <camera name="side" pos="0 -0.985 0.95" xyaxes="1 0 0 0 0.174 0.985"/>
   </worldbody>
   <keyframe>
-    <key name="home" qpos="-0.35 1.0 0"/>
+    <key name="home" qpos="-0.5235987755982988 1.0471975511965976 0"/>
   </keyframe>
 </mujoco>

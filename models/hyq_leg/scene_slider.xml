@@ -36,6 +36,6 @@
   </worldbody>
   <keyframe>
     <!-- standing: hip -30°, knee 60°, foot spring loaded by the 7.5 kg, slider height to match -->
-    <key name="home" qpos="0.55 -0.5236 1.0472 0.006"/>
+    <key name="home" qpos="0.55 -0.5235987755982988 1.0471975511965976 0.006"/>
   </keyframe>
 </mujoco>
