@@ -63,3 +63,12 @@ def test_hydraulic_params_checks_types_and_pressures():
 def test_records_are_frozen():
     with pytest.raises(dataclasses.FrozenInstanceError):
         FluidParams().bulk_modulus = 1.0
+
+
+def test_full_force_is_derived_from_the_parameters():
+    p = HydraulicParams()
+    assert p.full_force(0) == pytest.approx((1.6e7 - 1e5) * math.pi * 0.016**2 / 4)
+    knee_bigger = p.with_joint(1, cylinder=CylinderParams(piston_diameter=0.02))
+    assert knee_bigger.full_force(1) > knee_bigger.full_force(0) == p.full_force(0)
+    lower = dataclasses.replace(p, supply=SupplyParams(cracking_pressure=8e6))
+    assert lower.full_force(0) < 0.51 * p.full_force(0)

@@ -20,15 +20,16 @@ from PIL import Image, ImageDraw, ImageFont
 
 from hyq_mj.leg import scenes as leg_model
 from hyq_mj.engine.simulator import CONTROL_TIMESTEP, Simulator
+from hyq_mj.hydraulics.params import HydraulicParams
 
 FORMATS = (".mp4", ".gif")
 RATES = (30, 60)  # frames per second
-FULL_FORCE = 3216.0  # N: 16 MPa on the piston, the colour scale's end (IROS10 Table I)
 
 
-def force_colour(force: float) -> np.ndarray:
-    """RGBA for a cylinder force in N: red extending, blue retracting, grey at zero, saturated at ±3216 N."""
-    s = float(np.clip(force / FULL_FORCE, -1.0, 1.0))
+def force_colour(force: float, full_force: float = HydraulicParams().full_force(0)) -> np.ndarray:
+    """RGBA for a cylinder force in N: red extending, blue retracting, grey at zero, saturated at ±``full_force``
+    (N, the cylinder's largest force: ``HydraulicParams.full_force``)."""
+    s = float(np.clip(force / full_force, -1.0, 1.0))
     grey = np.array([0.6, 0.6, 0.62])
     end = np.array([0.9, 0.15, 0.1]) if s >= 0 else np.array([0.1, 0.3, 0.95])
     return np.append(grey + abs(s) ** 0.5 * (end - grey), 1.0)

@@ -76,6 +76,11 @@ class HydraulicParams:
         """Whether both joints have the same valve, cylinder and friction records."""
         return not any(isinstance(v, tuple) for v in (self.valve, self.cylinder, self.friction))
 
+    def full_force(self, joint: int) -> float:
+        """The largest extending force of ``joint``'s cylinder, N: the relief's cracking pressure on the piston
+        against tank pressure, ``(P_Cr - P_T) A_1`` (3197 N with the defaults)."""
+        return (self.supply.cracking_pressure - self.fluid.tank_pressure) * self.cylinders[joint].piston_area
+
     def with_joint(self, joint: int, *, valve: ValveParams | None = None, cylinder: CylinderParams | None = None,
                    friction: FrictionParams | None = None) -> "HydraulicParams":
         """A copy with joint ``joint``'s (0 hip, 1 knee) records replaced where given; the other joint keeps its."""
