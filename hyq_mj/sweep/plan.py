@@ -17,7 +17,8 @@ from hyq_mj.sweep.spec import Spec
 from hyq_mj.sweep.tasks import ChunkTask, Replay, RowSpec
 
 MAX_CHUNK = 32  # rows per task at most (see default_chunk)
-TASKS_PER_WORKER = 4  # at least this many tasks per worker thread, for the balance at the end of a sweep
+MIN_CHUNK = 8  # rows per task at least, while every worker still gets a task
+TASKS_PER_WORKER = 4  # tasks per worker thread wanted, for the balance at the end of a sweep
 CHECK_BLOCK = 64  # rows per engine built to check the rows
 
 
@@ -73,13 +74,18 @@ def _engine(scene: str, rows: list[Settings]) -> Engine:
 
 
 def default_chunk(rows: int, workers: int) -> int:
-    """Rows per task: enough tasks for ``TASKS_PER_WORKER`` per worker thread, at most ``MAX_CHUNK`` rows each.
+    """Rows per task: ``TASKS_PER_WORKER`` tasks per worker thread, within ``MIN_CHUNK``...``MAX_CHUNK`` rows, and
+    never so many that a worker gets no task.
 
-    Measured (``scripts/bench_sweep.py``, README): a task costs Dask about a millisecond and building its engine a
-    few tenths of a second, a row of the 2 s walking cycle about 70 ms; past about 16 rows per engine the rate per
-    row no longer improves, while small chunks keep both workers busy to the end and lose little to a Ctrl-C.
+    Measured (``scripts/bench_sweep.py``, README "Sweeps on Dask"): Dask costs a few milliseconds per task, but
+    every task builds its engine (the scene's MJCF, each row's spool transition), a fixed cost of about a quarter of
+    a second under load that a chunk of 4 rows of the 2 s walking cycle pays at 0.07 s per row; from 32 rows per
+    task on it is a few per cent. Four tasks per worker keep the workers busy to the end, and a Ctrl-C loses at
+    most one chunk per worker.
     """
-    return max(1, min(MAX_CHUNK, math.ceil(rows / (TASKS_PER_WORKER * max(1, workers)))))
+    workers = max(1, workers)
+    size = max(MIN_CHUNK, min(MAX_CHUNK, math.ceil(rows / (TASKS_PER_WORKER * workers))))
+    return max(1, min(size, math.ceil(rows / workers)))
 
 
 def chunks_of(rows: Sequence[RowSpec], size: int) -> tuple[tuple[int, ...], ...]:

@@ -215,7 +215,7 @@ def from_dict(document: object, *, source: str = "memory", folder: pathlib.Path 
         scheduler = cluster.check_address(scheduler)
     spec = Spec(source, json.dumps(document, sort_keys=True), experiment, design, samples, seed, parameters, fixed,
                 controller, scene, metric, time_series, chunk, scheduler, workers)
-    count = len(spec.rows()) if design == "random" else math.prod(len(p.grid()) for p in parameters)
+    count = samples if design == "random" else math.prod(len(p.grid()) for p in parameters)
     if count > MAX_ROWS:
         raise SweepError(f"the design has {count} rows, more than {MAX_ROWS}")
     return spec
