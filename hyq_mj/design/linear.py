@@ -34,7 +34,7 @@ import scipy.optimize
 
 from hyq_mj import _validate
 from hyq_mj.hydraulics.params import HydraulicParams
-from hyq_mj.hydraulics.valve import orifice_flow
+from hyq_mj.hydraulics.valve import orifice_flow, valve_flows
 from hyq_mj.engine.simulator import Simulator
 
 STATE_NAMES = (
@@ -190,11 +190,11 @@ def _flowing(c0: float, rest: np.ndarray, holding: float, damping: float, p_s: f
 
     def residual(x: np.ndarray) -> np.ndarray:
         pa, pb, v = x[0] * 1e6, x[1] * 1e6, x[2] * speed
-        drop_a, drop_b = _drops(c0, pa, pb, p_s, p_t)
-        sign = math.copysign(1.0, c0)  # c0 > 0 fills A and drains B; c0 < 0 the other way
-        qa, qb = sign * _edge(kv, a, drop_a, p, joint)[0], -sign * _edge(kv, a, drop_b, p, joint)[0]
-        qa += g * (p_s - pa) - g * (pa - p_t) - c_cp * (pa - pb)
-        qb += g * (p_s - pb) - g * (pb - p_t) + c_cp * (pa - pb)
+        # c0 > 0 opens P->A and B->T, c0 < 0 P->B and A->T: the kernel's valve law (hydraulics.valve.valve_flows)
+        q_pa, q_at, q_pb, q_bt = valve_flows(kv, g, valve.transition_pressure, a if c0 > 0 else 0.0,
+                                             a if c0 < 0 else 0.0, p_s, pa, pb, p_t)[:4]
+        qa = q_pa - q_at - c_cp * (pa - pb)
+        qb = q_pb - q_bt + c_cp * (pa - pb)
         return np.array([(qa - a1 * v) / flow, (qb + a2 * v) / flow,
                          (cyl.force(pa, pb, p_t) - holding - damping * v) / (a1 * 1e5)])
 

@@ -31,7 +31,7 @@ from hyq_mj.hydraulics.cylinder import chamber_volumes, force
 from hyq_mj.hydraulics.fluid import entrained_air_bulk_modulus
 from hyq_mj.hydraulics.friction import dry_friction_level, lugre_step
 from hyq_mj.hydraulics.supply import relief_flow
-from hyq_mj.hydraulics.valve import openings, orifice_flow
+from hyq_mj.hydraulics.valve import openings, valve_flows
 
 
 @jit
@@ -118,24 +118,14 @@ def hydraulic_step(
                 kv = p[q + L.KV]
                 dpt = p[q + L.DP_T]
                 leak = p[q + L.LEAK]
-                q_pa, g_pa = orifice_flow(kv, a_pos, p_s - pa, dpt)
-                q_at, g_at = orifice_flow(kv, a_neg, pa - p_t, dpt)
-                q_pb, g_pb = orifice_flow(kv, a_neg, p_s - pb, dpt)
-                q_bt, g_bt = orifice_flow(kv, a_pos, pb - p_t, dpt)
                 c_cp = p[q + L.CROSS_LEAK]
                 ge_a = -p[q + L.EXT_LEAK_A]  # chamber-to-tank leakage and its (stabilising) pressure derivative
                 ge_b = -p[q + L.EXT_LEAK_B]
                 qe_a = ge_a * (pa - p_t)
                 qe_b = ge_b * (pb - p_t)
                 wk = work[j]
-                wk[4] = q_pa + leak * (p_s - pa)
-                wk[5] = q_at + leak * (pa - p_t)
-                wk[6] = q_pb + leak * (p_s - pb)
-                wk[7] = q_bt + leak * (pb - p_t)
-                wk[8] = g_pa + leak
-                wk[9] = g_at + leak
-                wk[10] = g_pb + leak
-                wk[11] = g_bt + leak
+                wk[4], wk[5], wk[6], wk[7], wk[8], wk[9], wk[10], wk[11] = valve_flows(
+                    kv, leak, dpt, a_pos, a_neg, p_s, pa, pb, p_t)
                 wk[12] = c_cp * (pa - pb)
                 wk[13] = qe_a
                 wk[14] = qe_b

@@ -136,3 +136,27 @@ def orifice_flow(k: float, opening: float, dp: float, dp_transition: float) -> t
     root = math.sqrt(math.sqrt(s))  # s^(1/4)
     c = k * opening * math.sqrt(2.0)
     return c * dp / root, c * (0.5 * dp * dp + dp_transition * dp_transition) / (s * root)
+
+
+@jit
+def valve_flows(k: float, leak: float, dp_transition: float, a_pos: float, a_neg: float, p_s: float, p_a: float,
+                p_b: float, p_t: float) -> tuple[float, float, float, float, float, float, float, float]:
+    """The four metering edges of the 4-way valve: each a turbulent orifice (``orifice_flow``) in parallel with the
+    laminar leakage ``leak`` of its path, the one statement of the valve's flows for the kernel and the linear model.
+
+    Args:
+      k: flow coefficient, m³/(s·Pa^0.5); leak: leakage conductance of each path, m³/(s·Pa);
+      dp_transition: Pa; a_pos, a_neg: edge openings (``openings``); p_s, p_a, p_b, p_t: supply, chamber A,
+      chamber B and tank pressures, Pa absolute.
+
+    Returns:
+      ``(q_PA, q_AT, q_PB, q_BT, g_PA, g_AT, g_PB, g_BT)``: the flows P->A, A->T, P->B, B->T (m³/s, positive in
+      that direction) and their derivatives with respect to each edge's pressure drop (m³/(s·Pa)). Chamber A gains
+      ``q_PA - q_AT``, chamber B ``q_PB - q_BT``, the supply loses ``q_PA + q_PB``.
+    """
+    q_pa, g_pa = orifice_flow(k, a_pos, p_s - p_a, dp_transition)
+    q_at, g_at = orifice_flow(k, a_neg, p_a - p_t, dp_transition)
+    q_pb, g_pb = orifice_flow(k, a_neg, p_s - p_b, dp_transition)
+    q_bt, g_bt = orifice_flow(k, a_pos, p_b - p_t, dp_transition)
+    return (q_pa + leak * (p_s - p_a), q_at + leak * (p_a - p_t), q_pb + leak * (p_s - p_b), q_bt + leak * (p_b - p_t),
+            g_pa + leak, g_at + leak, g_pb + leak, g_bt + leak)
