@@ -264,3 +264,46 @@ def test_effects_saved_as_json_load_into_a_simulator(tmp_path):
         fx.load(tmp_path / "bad.json")
     with pytest.raises(fx.EffectError, match="no such file"):
         fx.load(tmp_path / "missing.json")
+
+
+def test_internal_leak_crosses_the_piston_at_the_hand_computed_rate():
+    """Valves closed, no other leakage: chamber A loses exactly what B gains, G Σ (p_A - p_B) dt."""
+    g = 3e-13
+    sim = Simulator(params=no_leakage(), effects=[fx.InternalLeakage(conductance=(g, 0.0))])
+    sim.reset(Q0)
+    crossed = 0.0
+    for _ in range(200):
+        sim.step([0.0, 0.0])
+        crossed += g * (sim.pressures[0, 0] - sim.pressures[0, 1]) * 1e-3
+    np.testing.assert_allclose(sim.inflow_volumes[0], [-crossed, crossed], rtol=1e-9)
+    assert np.abs(sim.inflow_volumes[1]).max() == 0.0  # the knee has none
+
+
+def test_supply_droop_by_hand():
+    """The supply at rest settles where the pump's flow passes the relief: P_Cr + ΔP + k_rv (k Q_P - leakage)."""
+    droop = fx.SupplyDroop(pump_flow=0.5, relief=-3e6)
+    sim = Simulator(params=no_leakage(), effects=[droop])
+    p = sim.hydraulics.supply
+    assert (p.pump_flow, p.cracking_pressure) == (0.5e-4, 1.3e7)
+    for _ in range(300):
+        sim.step([0.0, 0.0])
+    assert sim.supply_pressure == pytest.approx(1.3e7 + 1.6e10 * 0.5e-4, rel=1e-3)
+
+
+def test_spool_bandwidth_and_bulk_modulus_by_hand():
+    sim = Simulator(effects=[fx.SpoolBandwidth(frequency=(0.5, 1.0)), fx.BulkModulus(factor=2.0)])
+    valves = sim.hydraulics.valves
+    assert (valves[0].spool_frequency, valves[1].spool_frequency) == (17.5, 35.0)
+    assert sim.hydraulics.fluid.bulk_modulus == 6e8
+    phi, gamma = valves[0].spool_transition(1e-3)
+    np.testing.assert_array_equal(sim.engine.packed[0, L.PHI:L.PHI + 4], phi.ravel())
+    # a command step: the slower spool's rise time (10-90 %) is twice the nominal one's
+    rises = []
+    for sim in (Simulator(effects=[fx.SpoolBandwidth(frequency=(0.5, 1.0))]), Simulator()):
+        z = []
+        for _ in range(200):
+            sim.step([0.2, 0.0])
+            z.append(sim.spool[0])
+        z = np.array(z) / z[-1]
+        rises.append(np.argmax(z > 0.9) - np.argmax(z > 0.1))
+    assert rises[0] / rises[1] == pytest.approx(2.0, abs=0.15)
