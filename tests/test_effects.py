@@ -307,3 +307,37 @@ def test_spool_bandwidth_and_bulk_modulus_by_hand():
         z = np.array(z) / z[-1]
         rises.append(np.argmax(z > 0.9) - np.argmax(z > 0.1))
     assert rises[0] / rises[1] == pytest.approx(2.0, abs=0.15)
+
+
+def test_turbulent_leak_drains_by_the_orifice_law():
+    """A turbulent leak k from every chamber to tank, valves closed, nothing else leaking: each chamber's inflow is
+    -k sqrt(2) Δp / (Δp² + Δp_t²)^(1/4) summed over the steps (the kernel integrates its linearisation)."""
+    from hyq_mj.hydraulics.valve import orifice_flow
+
+    k = 2e-11
+    sim = Simulator(params=no_leakage(), effects=[fx.TurbulentLeakage(coefficient=k)])
+    sim.reset(Q0)
+    p0 = sim.pressures
+    leaked = np.zeros((2, 2))
+    dpt = sim.params.valve.transition_pressure
+    for _ in range(200):
+        before = sim.pressures
+        sim.step([0.0, 0.0])
+        mid = 0.5 * (before + sim.pressures) - sim.params.fluid.tank_pressure
+        leaked -= np.vectorize(lambda dp: orifice_flow(k, 1.0, dp, dpt)[0])(mid) * 1e-3
+    np.testing.assert_allclose(sim.inflow_volumes, leaked, rtol=2e-3)
+    assert np.all(sim.pressures < p0 - 1e5)
+
+
+def test_air_release_law_by_hand():
+    from hyq_mj.hydraulics.fluid import released_air_bulk_modulus
+
+    beta = 3e8
+    assert released_air_bulk_modulus(6e5, beta, 0.01, 1.0, 1e5, 5e5) == beta  # dissolved above saturation
+    # at 3 bar half of the air is free: the entrained-air law with half the fraction
+    assert released_air_bulk_modulus(3e5, beta, 0.01, 1.0, 1e5, 5e5) == entrained_air_bulk_modulus(
+        3e5, beta, 0.005, 1.0, 1e5)
+    with pytest.raises(fx.EffectError, match="air_release and entrained_air both"):
+        Simulator(effects=[fx.EntrainedAir(fraction=(0.01, 0.0)), fx.AirRelease(fraction=(0.01, 0.0))])
+    traj = rollout(_random_commands(3000, 2, scale=1.0), effects=[fx.AirRelease(fraction=(0.05, 0.05))])
+    assert np.all(np.isfinite(traj.pressures))

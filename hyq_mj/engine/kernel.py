@@ -28,10 +28,10 @@ import numpy as np
 from hyq_mj._jit import jit
 from hyq_mj.engine import layout as L
 from hyq_mj.hydraulics.cylinder import chamber_volumes, force
-from hyq_mj.hydraulics.fluid import entrained_air_bulk_modulus
+from hyq_mj.hydraulics.fluid import entrained_air_bulk_modulus, released_air_bulk_modulus
 from hyq_mj.hydraulics.friction import dry_friction_level, lugre_step
 from hyq_mj.hydraulics.supply import relief_flow
-from hyq_mj.hydraulics.valve import openings, valve_flows
+from hyq_mj.hydraulics.valve import openings, orifice_flow, valve_flows
 
 
 @jit
@@ -71,7 +71,7 @@ def hydraulic_step(
     n = state.shape[0]
     dt = h / n_sub
     status = -1
-    work = np.empty((2, 15))  # per joint: the block solve and the flows, reused by the second pass
+    work = np.empty((2, 17))  # per joint: the block solve and the flows, reused by the second pass
     acc = np.empty((2, 3))  # per joint: summed inflow A, inflow B, supply draw over the sub-steps
     for i in range(n):
         s = state[i]
@@ -107,8 +107,13 @@ def hydraulic_step(
                 v_a, v_b = chamber_volumes(p[q + L.V0], a1, a2, p[q + L.STROKE], x_mid)
                 air = p[q + L.AIR_FRACTION]
                 if air > 0.0:  # entrained air: the bulk modulus at this sub-step's starting pressures
-                    c_a = entrained_air_bulk_modulus(s[o + L.PA], beta, air, p[q + L.AIR_INDEX], p_t) / v_a
-                    c_b = entrained_air_bulk_modulus(s[o + L.PB], beta, air, p[q + L.AIR_INDEX], p_t) / v_b
+                    sat = p[q + L.AIR_SATURATION]
+                    if sat > 0.0:  # air that dissolves above the saturation pressure
+                        c_a = released_air_bulk_modulus(s[o + L.PA], beta, air, p[q + L.AIR_INDEX], p_t, sat) / v_a
+                        c_b = released_air_bulk_modulus(s[o + L.PB], beta, air, p[q + L.AIR_INDEX], p_t, sat) / v_b
+                    else:
+                        c_a = entrained_air_bulk_modulus(s[o + L.PA], beta, air, p[q + L.AIR_INDEX], p_t) / v_a
+                        c_b = entrained_air_bulk_modulus(s[o + L.PB], beta, air, p[q + L.AIR_INDEX], p_t) / v_b
                 else:
                     c_a = beta / v_a
                     c_b = beta / v_b
@@ -123,12 +128,21 @@ def hydraulic_step(
                 ge_b = -p[q + L.EXT_LEAK_B]
                 qe_a = ge_a * (pa - p_t)
                 qe_b = ge_b * (pb - p_t)
+                if p[q + L.EXT_ORIFICE_A] > 0.0 or p[q + L.EXT_ORIFICE_B] > 0.0:  # a turbulent leak to tank
+                    q_t, g_t = orifice_flow(p[q + L.EXT_ORIFICE_A], 1.0, pa - p_t, dpt)
+                    qe_a -= q_t
+                    ge_a -= g_t
+                    q_t, g_t = orifice_flow(p[q + L.EXT_ORIFICE_B], 1.0, pb - p_t, dpt)
+                    qe_b -= q_t
+                    ge_b -= g_t
                 wk = work[j]
                 wk[4], wk[5], wk[6], wk[7], wk[8], wk[9], wk[10], wk[11] = valve_flows(
                     kv, leak, dpt, a_pos, a_neg, p_s, pa, pb, p_t)
                 wk[12] = c_cp * (pa - pb)
                 wk[13] = qe_a
                 wk[14] = qe_b
+                wk[15] = ge_a
+                wk[16] = ge_b
                 # (I - dt J) block for (dA, dB), right-hand side, and the column that couples to dP_S
                 m11 = 1.0 + dt * c_a * (wk[8] + wk[9] + c_cp - ge_a)
                 m12 = -dt * c_a * c_cp
@@ -159,8 +173,8 @@ def hydraulic_step(
                 q_pb = wk[6] + wk[10] * (d_s - d_b)
                 q_bt = wk[7] + wk[11] * d_b
                 q_cp = wk[12] + p[q + L.CROSS_LEAK] * (d_a - d_b)
-                q_in_a = q_pa - q_at - q_cp + wk[13] - p[q + L.EXT_LEAK_A] * d_a
-                q_in_b = q_pb - q_bt + q_cp + wk[14] - p[q + L.EXT_LEAK_B] * d_b
+                q_in_a = q_pa - q_at - q_cp + wk[13] + wk[15] * d_a
+                q_in_b = q_pb - q_bt + q_cp + wk[14] + wk[16] * d_b
                 s[o + L.PA] = max(s[o + L.PA] + d_a, p_vap)
                 s[o + L.PB] = max(s[o + L.PB] + d_b, p_vap)
                 s[o + L.VOLUME_A] += q_in_a * dt

@@ -69,6 +69,9 @@ EXT_LEAK_A = _p.add()  # effect: conductance chamber A -> tank, m³/(s·Pa); nul
 EXT_LEAK_B = _p.add()  # effect: conductance chamber B -> tank, m³/(s·Pa); null 0
 AIR_FRACTION = _p.add()  # effect: entrained-air volume fraction at tank pressure, in both chambers; null 0
 AIR_INDEX = _p.add()  # effect: polytropic index of the air, 1 (isothermal) .. 1.4 (adiabatic); packed 1
+AIR_SATURATION = _p.add()  # effect: pressure above which the free air has dissolved, Pa absolute; null 0 (no release)
+EXT_ORIFICE_A = _p.add()  # effect: turbulent leak coefficient chamber A -> tank, m³/(s·Pa^0.5); null 0
+EXT_ORIFICE_B = _p.add()  # effect: the same for chamber B; null 0
 FRICTION_LAW = _p.add()  # effect: 0 = Stribeck level through MuJoCo's frictionloss, 1 = LuGre in the kernel; null 0
 LUGRE_SIGMA0 = _p.add()  # effect: bristle stiffness, N/m (LuGre only)
 LUGRE_SIGMA1 = _p.add()  # effect: bristle damping, N·s/m (LuGre only)

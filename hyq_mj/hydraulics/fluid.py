@@ -49,3 +49,17 @@ def entrained_air_bulk_modulus(p: float, beta: float, fraction: float, index: fl
     """
     x = fraction / (1.0 - fraction) * (p_ref / p) ** (1.0 / index)
     return beta * (1.0 + x) / (1.0 + x * beta / (index * p))
+
+
+@jit
+def released_air_bulk_modulus(p: float, beta: float, fraction: float, index: float, p_ref: float,
+                              saturation: float) -> float:
+    """Effective bulk modulus, Pa, of oil whose air dissolves under pressure (Henry's law, as in the air-release
+    models reviewed by Gholizadeh et al. 2011): the free air's volume fraction falls linearly from ``fraction`` at
+    ``p_ref`` to none at the ``saturation`` pressure (Pa absolute) and stays dissolved above it; the free air is then
+    compressed as in ``entrained_air_bulk_modulus``. Below saturation softer and differently shaped than that law,
+    above it exactly ``beta``."""
+    free = fraction * min(max((saturation - p) / (saturation - p_ref), 0.0), 1.0)
+    if free <= 0.0:
+        return beta
+    return entrained_air_bulk_modulus(p, beta, free, index, p_ref)

@@ -11,9 +11,9 @@ import pathlib
 from typing import Iterable
 
 from hyq_mj.engine.effects.base import Effect, EffectError, Key, Parameter
-from hyq_mj.engine.effects.fluid import BulkModulus, EntrainedAir
+from hyq_mj.engine.effects.fluid import AirRelease, BulkModulus, EntrainedAir
 from hyq_mj.engine.effects.friction import Friction, LuGre
-from hyq_mj.engine.effects.leakage import ExternalLeakage, InternalLeakage
+from hyq_mj.engine.effects.leakage import ExternalLeakage, InternalLeakage, TurbulentLeakage
 from hyq_mj.engine.effects.overlap import ValveOverlap
 from hyq_mj.engine.effects.payload import PayloadMass
 from hyq_mj.engine.effects.sensors import EncoderOffset, SensorDelay, SensorNoise
@@ -22,7 +22,7 @@ from hyq_mj.engine.effects.supply import SupplyDroop
 
 EFFECTS: dict[str, type[Effect]] = {cls.NAME: cls for cls in (
     Friction, ValveOverlap, InternalLeakage, ExternalLeakage, EntrainedAir, BulkModulus, SupplyDroop, SensorDelay,
-    PayloadMass, SpoolBandwidth, EncoderOffset, LuGre, SensorNoise)}
+    PayloadMass, SpoolBandwidth, EncoderOffset, LuGre, SensorNoise, TurbulentLeakage, AirRelease)}
 
 
 def to_dict(effects: Iterable[Effect]) -> list[dict]:
@@ -77,7 +77,7 @@ def load(path: str | pathlib.Path) -> tuple[Effect, ...]:
 
 
 __all__ = [
-    "EFFECTS", "BulkModulus", "Effect", "EffectError", "EncoderOffset", "EntrainedAir", "ExternalLeakage",
+    "EFFECTS", "AirRelease", "BulkModulus", "Effect", "EffectError", "EncoderOffset", "EntrainedAir", "ExternalLeakage",
     "Friction", "InternalLeakage", "Key", "LuGre", "Parameter", "PayloadMass", "SensorDelay", "SensorNoise",
-    "SpoolBandwidth", "SupplyDroop", "ValveOverlap", "from_dict", "load", "save", "to_dict",
+    "SpoolBandwidth", "SupplyDroop", "TurbulentLeakage", "ValveOverlap", "from_dict", "load", "save", "to_dict",
 ]

@@ -54,3 +54,31 @@ class EntrainedAir(Effect):
                 o = j * L.JOINT_PARAMS
                 row[o + L.AIR_FRACTION] = self.fraction[j]
                 row[o + L.AIR_INDEX] = self.index
+
+
+@dataclasses.dataclass(frozen=True)
+class AirRelease(Effect):
+    """Air that is free at low pressure and dissolves above a saturation pressure
+    (``hydraulics.fluid.released_air_bulk_modulus``): a compliance of another shape than ``EntrainedAir``'s, which
+    the blind benchmark hides behind that candidate. Not combinable with ``EntrainedAir`` in one row."""
+
+    NAME: ClassVar[str] = "air_release"
+    PARAMETERS: ClassVar[dict[str, Parameter]] = {
+        "fraction": Parameter("1", 0.0, 0.2, 0.002, 0.0, doc="free air volume fraction at tank pressure"),
+        "saturation": Parameter("Pa", 2e5, 1e7, 1e5, 5e5, shape="shared", fit=False,
+                                doc="pressure above which the air has dissolved, absolute"),
+        "index": Parameter("1", 1.0, 1.4, 0.1, 1.0, shape="shared", fit=False, doc="polytropic index"),
+    }
+    fraction: tuple[float, float] = (0.0, 0.0)
+    saturation: float = 5e5
+    index: float = 1.0
+
+    def pack(self, row: np.ndarray) -> None:
+        for j in range(2):
+            if self.fraction[j] > 0.0:
+                o = j * L.JOINT_PARAMS
+                if row[o + L.AIR_FRACTION] > 0.0:
+                    raise EffectError("air_release and entrained_air both set the air of one joint: give one")
+                row[o + L.AIR_FRACTION] = self.fraction[j]
+                row[o + L.AIR_INDEX] = self.index
+                row[o + L.AIR_SATURATION] = self.saturation

@@ -49,3 +49,23 @@ class ExternalLeakage(Effect):
             o = j * L.JOINT_PARAMS
             row[o + L.EXT_LEAK_A] += self.conductance[j][0]
             row[o + L.EXT_LEAK_B] += self.conductance[j][1]
+
+
+@dataclasses.dataclass(frozen=True)
+class TurbulentLeakage(Effect):
+    """Leakage from each chamber to tank through a short gap that flows turbulently,
+    ``q = -k sqrt(2 |p - p_T|) sign(p - p_T)`` (the orifice law of eq. 8-9, laminar near zero drop), per chamber:
+    a leak of another shape than ``ExternalLeakage``'s laminar one, which the blind benchmark hides behind it."""
+
+    NAME: ClassVar[str] = "turbulent_leakage"
+    PARAMETERS: ClassVar[dict[str, Parameter]] = {
+        "coefficient": Parameter("m³/(s·Pa^0.5)", 0.0, 1e-7, 2e-10, 0.0, shape="chamber",
+                                 doc="orifice coefficient chamber -> tank"),
+    }
+    coefficient: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0))
+
+    def pack(self, row: np.ndarray) -> None:
+        for j in range(2):
+            o = j * L.JOINT_PARAMS
+            row[o + L.EXT_ORIFICE_A] += self.coefficient[j][0]
+            row[o + L.EXT_ORIFICE_B] += self.coefficient[j][1]
