@@ -11,8 +11,11 @@ import os
 import pathlib
 import re
 import shutil
+import signal
 import socket
+import subprocess
 import sys
+import time
 
 import numpy as np
 import pandas as pd
@@ -156,6 +159,28 @@ def test_ctrl_c_keeps_the_finished_chunks_and_resume_goes_on(serial: pathlib.Pat
                     or run_chunk(t), figure_file=False)
     assert ran == [2, 3] and outcome.computed == (2, 3)
     pd.testing.assert_frame_equal(_table(out), _table(serial), check_exact=True)
+
+
+def test_ctrl_c_on_the_embedded_cluster_is_one_line_and_resumable(tmp_path: pathlib.Path) -> None:
+    """A real SIGINT to the command's process group (as a terminal sends it, workers included) while it runs."""
+    doc = {**SPEC, "duration": 1.0, "chunk": 1, "time_series": False}
+    (tmp_path / "spec.json").write_text(json.dumps(doc))
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "hyq_mj.sweep", str(tmp_path / "spec.json"), "--out", str(out), "--workers",
+               "2", "--quiet"]
+    run = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           start_new_session=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 60
+    while not list((out / "parts").glob("chunk-*.parquet")) and time.monotonic() < deadline and run.poll() is None:
+        time.sleep(0.05)
+    os.killpg(run.pid, signal.SIGINT)
+    _, err = run.communicate(timeout=60)
+    assert run.returncode == 130, err
+    assert err.startswith("interrupted: ") and err.count("\n") == 1 and "--resume" in err, err  # no traceback
+    kept = len(list((out / "parts").glob("chunk-*.parquet")))
+    assert 1 <= kept < 8
+    outcome = sweep(from_dict(doc), out=str(out), cluster=SERIAL, resume=True, figure_file=False)
+    assert len(outcome.computed) == 8 - kept and outcome.table["row"].tolist() == list(range(8))
 
 
 def test_resume_refuses_another_sweep_and_another_chunking(serial: pathlib.Path, tmp_path: pathlib.Path) -> None:

@@ -15,6 +15,7 @@ import dataclasses
 import logging
 import os
 import re
+import warnings
 from types import TracebackType
 from typing import Callable, Sequence, TypeVar
 
@@ -90,9 +91,15 @@ class Cluster:
                                  f"{self.option.timeout:g} s ({type(error).__name__})") from None
             return self
         workers = self.option.workers or os.cpu_count() or 1
-        self._local = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host=LOOPBACK,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+        with warnings.catch_warnings():  # the scheduler's HTTP server finds 8787 taken by another cluster: no matter
+            warnings.filterwarnings("ignore", message="Port .* is already in use", category=UserWarning)
+            self._local = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host=LOOPBACK,
+                                       dashboard_address=None, silence_logs=logging.ERROR)
         self.client = Client(self._local)
+        from hyq_mj.sweep._worker import IgnoreInterrupt
+
+        register = getattr(self.client, "register_plugin", None) or self.client.register_worker_plugin
+        register(IgnoreInterrupt())  # the workers leave Ctrl-C to the sweep
         return self
 
     def __exit__(self, kind: type[BaseException] | None, error: BaseException | None,
