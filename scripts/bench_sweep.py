@@ -1,6 +1,5 @@
 """Benchmark of ``hyq_mj.sweep``: a 256-row sweep of the walking cycle (1 cycle, 2 s per row), serial in this
-process (MuJoCo's batch on every core, as ``--workers 0`` runs it, and on one thread) against a Dask LocalCluster
-of 2 worker processes, over several chunk sizes; and the overhead per task (empty tasks through ``Cluster.run``).
+process (``--workers 0``) against a Dask LocalCluster of 2 worker processes, over several chunk sizes; and the overhead per task (empty tasks through ``Cluster.run``).
 
     python scripts/bench_sweep.py [--rows 256] [--chunks 4,8,16,32,64] [--serial-chunks 16,64] [--empty 200]
 
@@ -45,12 +44,13 @@ def _timed(spec: object, cluster: ClusterOption, chunk: int, folder: pathlib.Pat
     return outcome.wall
 
 
-def _one_thread(spec: object, chunk: int) -> float:
-    """The chunks one after the other in this process with one MuJoCo thread (one core), parts not written."""
+def _all_threads(spec: object, chunk: int) -> float:
+    """The chunks one after the other in this process with a MuJoCo batch thread per CPU (the sweep's tasks use
+    one), parts not written."""
     plan = Plan.of(spec, build_rows(spec), chunk)
     start = time.perf_counter()
     for i in range(len(plan.chunks)):
-        run_chunk(plan.task(i, nthread=1))
+        run_chunk(plan.task(i, nthread=None))
     return time.perf_counter() - start
 
 
@@ -91,9 +91,9 @@ def main() -> None:
                 wall = _timed(spec, ClusterOption(workers=0), chunk, root / f"serial-{chunk}")
                 results.append(("serial (this process)", chunk, wall))
                 print(f"  serial, chunk {chunk:3}: {wall:6.1f} s", flush=True)
-            wall = _one_thread(spec, max(serial_chunks))
-            results.append(("serial, 1 MuJoCo thread", max(serial_chunks), wall))
-            print(f"  serial, chunk {max(serial_chunks):3}, one MuJoCo thread: {wall:6.1f} s", flush=True)
+            wall = _all_threads(spec, max(serial_chunks))
+            results.append(("serial, MuJoCo threads", max(serial_chunks), wall))
+            print(f"  serial, chunk {max(serial_chunks):3}, a MuJoCo thread per CPU: {wall:6.1f} s", flush=True)
             for chunk in chunks:
                 wall = _timed(spec, on_dask, chunk, root / f"dask-{chunk}")
                 results.append((f"Dask, {args.workers} workers", chunk, wall))

@@ -24,6 +24,7 @@ import pytest
 from hyq_mj.experiments.tracking import walking
 from hyq_mj.sweep import ClusterOption, SweepError, TaskError, from_dict, run_chunk, sweep
 from hyq_mj.sweep.__main__ import main
+from hyq_mj.sweep.plan import Plan, build_rows
 from hyq_mj.sweep.runner import Interrupted
 from hyq_mj.sweep.tasks import ChunkResult, ChunkTask
 
@@ -221,6 +222,14 @@ def test_a_recording_replay_fits_its_own_parameters_best(tmp_path: pathlib.Path)
     table = _table(tmp_path / "out")
     assert table.loc[0, "IAE_hip"] < 0.05 * table.loc[1, "IAE_hip"]
     assert 0 <= table.loc[0, "nrmse_hip"] < 0.01 < table.loc[1, "nrmse_hip"]
+
+
+def test_a_chunk_is_the_same_on_any_number_of_mujoco_threads() -> None:
+    spec = _spec()
+    plan = Plan.of(spec, build_rows(spec), 4)
+    one, many = run_chunk(plan.task(1, nthread=1)), run_chunk(plan.task(1, nthread=None))
+    pd.testing.assert_frame_equal(one.metrics, many.metrics, check_exact=True)
+    pd.testing.assert_frame_equal(one.series, many.series, check_exact=True)
 
 
 def test_a_random_design_is_seeded_and_within_its_ranges() -> None:

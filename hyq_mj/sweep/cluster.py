@@ -123,10 +123,10 @@ class Cluster:
         return max(1, sum(self.client.nthreads().values()))
 
     @property
-    def nthread(self) -> int | None:
-        """MuJoCo threads per task: 1 on a Dask worker thread (the cluster's threads are the parallelism), None
-        (one per CPU) in this process."""
-        return None if self.client is None else 1
+    def nthread(self) -> int:
+        """MuJoCo threads per task: 1, the workers are the parallelism (and in this process one thread was measured
+        faster than a thread per CPU: ``scripts/bench_sweep.py``)."""
+        return 1
 
     def describe(self) -> str:
         """One phrase: where the tasks run."""

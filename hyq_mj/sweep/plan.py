@@ -18,7 +18,7 @@ from hyq_mj.sweep.tasks import ChunkTask, Replay, RowSpec
 
 MAX_CHUNK = 32  # rows per task at most (see default_chunk)
 MIN_CHUNK = 8  # rows per task at least, while every worker still gets a task
-TASKS_PER_WORKER = 4  # tasks per worker thread wanted, for the balance at the end of a sweep
+TASKS_PER_WORKER = 8  # tasks per worker thread wanted, for the balance at the end of a sweep
 CHECK_BLOCK = 64  # rows per engine built to check the rows
 
 
@@ -78,10 +78,10 @@ def default_chunk(rows: int, workers: int) -> int:
     never so many that a worker gets no task.
 
     Measured (``scripts/bench_sweep.py``, README "Sweeps on Dask"): Dask costs a few milliseconds per task, but
-    every task builds its engine (the scene's MJCF, each row's spool transition), a fixed cost of about a quarter of
-    a second under load that a chunk of 4 rows of the 2 s walking cycle pays at 0.07 s per row; from 32 rows per
-    task on it is a few per cent. Four tasks per worker keep the workers busy to the end, and a Ctrl-C loses at
-    most one chunk per worker.
+    every task builds its engine (the scene's MJCF, each row's spool transition and model), a fixed cost of 0.2-0.3 s
+    under load that a chunk of 4 rows of the 2 s walking cycle pays against 0.05-0.1 s per row; with 2 workers
+    sharing 2 busy cores, 8-16 rows per task ran fastest (eight tasks per worker or more), larger chunks lost more to
+    the imbalance at the end. A Ctrl-C loses at most one chunk per worker.
     """
     workers = max(1, workers)
     size = max(MIN_CHUNK, min(MAX_CHUNK, math.ceil(rows / (TASKS_PER_WORKER * workers))))
