@@ -15,8 +15,7 @@ import numpy as np
 from hyq_mj.engine import layout as L
 from hyq_mj.engine.effects.base import Effect
 from hyq_mj.engine.effects.payload import PayloadMass
-from hyq_mj.engine.engine import CONTROL_TIMESTEP, Engine
-from hyq_mj.engine.pack import effect_set
+from hyq_mj.engine.engine import CONTROL_TIMESTEP, Engine, row_specs
 from hyq_mj.hydraulics.params import HydraulicParams
 
 
@@ -55,16 +54,13 @@ class BatchSimulator:
             raise ValueError(f"payload must be one mass or nsim = {nsim} masses in kg, got {payload!r}") from None
         if not np.all(np.isfinite(payload)) or np.any(payload < 0):
             raise ValueError(f"payload must be finite masses >= 0 kg, one or nsim = {nsim}, got {payload!r}")
-        items = (effects,) if isinstance(effects, Effect) else tuple(effects)
-        per_row = [effect_set(e, f"effects[{i}]") for i, e in enumerate(items)] if (
-            items and not isinstance(items[0], Effect)) else [effect_set(items)] * nsim
-        if len(per_row) != nsim:
-            raise ValueError(f"effects per row must be nsim = {nsim} effect sets, got {len(per_row)}")
+        specs = row_specs(nsim, params, effects)
+        per_row = [e for _, e in specs]
         if np.any(payload > 0):
             if any(e.NAME == PayloadMass.NAME for row in per_row for e in row):
                 raise ValueError("give the payload either as payload= or as a PayloadMass effect, not both")
             per_row = [row + ((PayloadMass(float(m)),) if m > 0 else ()) for row, m in zip(per_row, payload)]
-        self.engine = Engine(scene, nsim, params=params, effects=per_row, timestep=timestep,
+        self.engine = Engine(scene, nsim, params=[p for p, _ in specs], effects=per_row, timestep=timestep,
                              hydraulic_substeps=hydraulic_substeps, nthread=nthread)
         self.scene, self.nsim, self.payload = scene, nsim, payload
         self.params = tuple(r.nominal for r in self.engine.rows)

@@ -61,8 +61,8 @@ def _shift(model_level: np.ndarray, pending: np.ndarray, new: np.ndarray) -> Non
             pending[i, j] = new[i, j]
 
 
-def _row_specs(nsim: int, params: object, effects: object) -> list[tuple[HydraulicParams, tuple[Effect, ...]]]:
-    """(params, effects) per row from the shared or per-row forms."""
+def row_specs(nsim: int, params: object, effects: object) -> list[tuple[HydraulicParams, tuple[Effect, ...]]]:
+    """(params, effects) per row from the shared or per-row forms of ``Engine``'s arguments, checked."""
     if params is None or isinstance(params, HydraulicParams):
         plist = [params or HydraulicParams()] * nsim
     else:
@@ -121,7 +121,7 @@ class Engine:
             nthread = _validate.whole(nthread, "nthread", 1)
         if mujoco_objects is not None and nsim != 1:
             raise ValueError("mujoco_objects serves one simulation: nsim must be 1")
-        specs = _row_specs(nsim, params, effects)
+        specs = row_specs(nsim, params, effects)
         self.scene, self.nsim, self.timestep = scene, nsim, float(timestep)
         self.n_physics = int(round(ratio))
         if mujoco_objects is None:
