@@ -1,0 +1,114 @@
+"""Synthetic recordings of the leg for the blind benchmark and the tests: lab excitations under a position loop,
+simulated at a finer step than the model (0.1 ms, two hydraulic substeps), with hidden effects and real sensors."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Sequence
+
+import numpy as np
+
+from hyq_mj.engine.effects.base import Effect
+from hyq_mj.engine.effects.sensors import SensorNoise
+from hyq_mj.engine.engine import Engine
+from hyq_mj.engine.rollout import InitialState, closed_loop, sensed
+from hyq_mj.experiments.gait import CycloidGait
+from hyq_mj.leg.scenes import CONTROL_TIMESTEP
+from hyq_mj.recordings.base import Metadata, Recording
+
+EXCITATIONS = ("hold", "walk", "chirp", "steps")
+POLARITY = np.array([1.0, -1.0])  # sign of dq/du (hip, knee): Simulator.polarity
+GAIN = np.array([2.0, 2.0])  # normalised command per rad of error
+HOME = np.radians([-30.0, 60.0])  # rad: a pose in both joints' ranges, the middle of the lab excitations
+
+
+@dataclasses.dataclass(frozen=True)
+class Synthesis:
+    """How a synthetic recording is made.
+
+    Attributes:
+      excitation: one of ``EXCITATIONS``, or ``"mix"`` (hold, steps, chirp and walk in turn).
+      duration: s.
+      effects: the hidden physics (any records, also ones the library's candidates lack).
+      dead_time: a valve dead time, s (the commands reach the valve this much later): physics outside the library.
+      pressure_std: pressure-sensor noise std, Pa.
+      counts: encoder counts per revolution (0: no quantisation).
+      seed: the noise seed and the excitation's phase.
+      fine: simulate at 0.1 ms with two hydraulic substeps (else at the model's 1 ms).
+      pressures: record the chamber and supply pressures (else angles only).
+    """
+
+    excitation: str = "mix"
+    duration: float = 4.0
+    effects: tuple[Effect, ...] = ()
+    dead_time: float = 0.0
+    pressure_std: float = 2e4
+    counts: float = 80000.0
+    seed: int = 0
+    fine: bool = True
+    pressures: bool = True
+
+
+def reference(excitation: str, t: np.ndarray, *, seed: int = 0) -> np.ndarray:
+    """(T, 2) joint references, rad, for the lab excitation ``excitation`` at times ``t`` (T,) s."""
+    rng = np.random.default_rng(seed)
+    n = t.size
+    if excitation == "hold":
+        return np.tile(HOME + rng.uniform(-0.1, 0.1, 2), (n, 1))
+    if excitation == "walk":
+        return CycloidGait().joint_angles(t + rng.uniform(0.0, 2.0))
+    if excitation == "chirp":
+        f0, f1 = 0.2, 3.0
+        span = max(float(t[-1] - t[0]), 1e-3)
+        phase = 2 * np.pi * (f0 * t + 0.5 * (f1 - f0) / span * t ** 2)
+        amp = np.array([0.15, 0.2])
+        return HOME + amp * np.column_stack([np.sin(phase), np.sin(phase + 1.0)])
+    if excitation == "steps":
+        count = max(2, int(np.ceil(t[-1] / 0.5)) + 1)
+        levels = HOME + rng.uniform(-0.25, 0.25, (count, 2))
+        return levels[np.minimum((t / 0.5).astype(int), len(levels) - 1)]
+    if excitation == "mix":
+        out = np.empty((n, 2))
+        parts = np.array_split(np.arange(n), 4)
+        for part, kind in zip(parts, ("hold", "steps", "chirp", "walk")):
+            if part.size == 0:
+                continue
+            local = t[part] - t[part[0]]
+            out[part] = reference(kind, local, seed=seed + 1)
+        return _smoothed(out)
+    raise ValueError(f"excitation must be one of {', '.join(EXCITATIONS + ('mix',))}, got {excitation!r}")
+
+
+def _smoothed(ref: np.ndarray, width: int = 60) -> np.ndarray:
+    """A moving average (``width`` samples) that rounds the joins of the excitation's parts."""
+    kernel = np.ones(width) / width
+    pad = np.concatenate([np.repeat(ref[:1], width, 0), ref, np.repeat(ref[-1:], width, 0)])
+    out = np.column_stack([np.convolve(pad[:, j], kernel, mode="same") for j in range(2)])
+    return out[width:-width]
+
+
+def synthesise(spec: Synthesis) -> Recording:
+    """The recording ``spec`` describes (a ``Recording`` with time, commands, angles, references and, unless
+    ``spec.pressures`` is False, the chamber and supply pressures)."""
+    n = int(round(spec.duration / CONTROL_TIMESTEP))
+    t = np.arange(1, n + 1) * CONTROL_TIMESTEP
+    ref = reference(spec.excitation, t, seed=spec.seed)
+    delay = int(round(spec.dead_time / CONTROL_TIMESTEP))
+    kwargs = dict(timestep=1e-4, hydraulic_substeps=2) if spec.fine else {}
+    noise = SensorNoise(pressure_std=spec.pressure_std, counts=spec.counts, seed=spec.seed)
+    engine = Engine("fixed", 1, effects=tuple(spec.effects) + (noise,), **kwargs)
+    issued = np.zeros((n, 2))  # what the controller commanded (the recording's u)
+
+    def policy(k: int, measured) -> np.ndarray:
+        u = np.clip(POLARITY * GAIN * (ref[k] - measured.q[0, -1]), -1.0, 1.0)
+        issued[k] = u
+        return issued[k - delay] if k >= delay else np.zeros(2)
+
+    traj = closed_loop(policy, n, engine=engine, initial=InitialState(q=ref[0]), history=2)
+    seen = sensed(traj, engine)
+    return Recording(
+        time=t, u=issued, q=seen.q[0],
+        pressures=np.maximum(seen.pressures[0], 0.0) if spec.pressures else None,  # a sensor reads no less than 0
+        supply_pressure=np.maximum(seen.supply_pressure[0], 0.0) if spec.pressures else None,
+        reference=ref,
+        metadata=Metadata(scene="fixed", controller="p", sensors=("synthetic",)))

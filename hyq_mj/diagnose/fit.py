@@ -1,0 +1,227 @@
+"""Fitting one candidate (or a set of them) on the training windows of a replay.
+
+The replay's windows are re-started from their estimated start states and predicted with the candidate's
+parameters; the residual vector runs over the training windows' evaluated samples and every observed channel,
+each divided by the channel's noise floor. ``scipy.optimize.least_squares`` (trust-region reflective, inside the
+parameters' bounds, scaled by their typical magnitudes) minimises it. Its Jacobian is a forward finite difference
+whose P columns are extra rows of the same engine batch as the residual: one batched rollout of (P + 1) x K rows
+per evaluation. Each parameter's std is the Gauss-Newton covariance ``s² (JᵀJ)⁻¹``, with ``s²`` the residual
+variance and the sample count cut to the effective number of independent samples (the residuals of a hydraulic
+window are correlated in time: the lag-one autocorrelation ρ gives ``M (1 - ρ) / (1 + ρ)``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Sequence
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from hyq_mj.compare import estimate
+from hyq_mj.compare.replay import Replay
+from hyq_mj.compare.simulate import make_engine, model_effects, simulate
+from hyq_mj.compare.stuck import stuck_joints
+from hyq_mj.compare.windows import Windows
+from hyq_mj.diagnose.candidates import Candidate, model
+from hyq_mj.engine.effects.base import Effect
+from hyq_mj.engine.effects.sensors import EncoderOffset
+from hyq_mj.engine.engine import Engine
+
+STEP = 0.05  # finite-difference step, in units of each parameter's typical scale
+MAX_EVALUATIONS = 12  # least-squares evaluations per fit (each one batched rollout with its Jacobian)
+PENALTY = 10.0  # a trial that the engine refuses or that blows up: this many times the first residual
+
+
+@dataclasses.dataclass(frozen=True)
+class Windowset:
+    """The windows a fit or a score runs over: their indices in the replay and their simulation inputs.
+
+    Attributes:
+      replay: the nominal replay (its windows' start states are reused).
+      index: (K,) window indices.
+      observed: (K, n, C) the measured channels on the windows' evaluated samples (NaN past the recording's end).
+      sigma: (C,) the channels' noise std.
+      x, spool, spool_velocity, commands: start states (K, 9), spools (K, 2), (K, 2) and commands (K, steps, 2).
+      evaluated: slice of the simulated steps that the evaluated samples are.
+    """
+
+    replay: Replay
+    index: np.ndarray
+    observed: np.ndarray
+    sigma: np.ndarray
+    x: np.ndarray
+    spool: np.ndarray
+    spool_velocity: np.ndarray
+    commands: np.ndarray
+    evaluated: slice
+
+    @classmethod
+    def of(cls, replay: Replay, index: Sequence[int]) -> "Windowset":
+        wins, obs = replay.windows, replay.observations
+        index = np.asarray(index, dtype=int)
+        n = wins.length
+        observed = np.full((index.size, n, len(obs.names)), np.nan)
+        for i, k in enumerate(index):
+            sl = wins.evaluated(int(k))
+            observed[i, : sl.stop - sl.start] = obs.values[sl]
+        s = replay.starts
+        return cls(replay=replay, index=index, observed=observed, sigma=obs.sigma, x=s.x[index],
+                   spool=s.spool[index], spool_velocity=s.spool_velocity[index],
+                   commands=wins.commands(obs.recording.u)[index], evaluated=slice(wins.head, wins.head + n))
+
+    def __len__(self) -> int:
+        return int(self.index.size)
+
+    def predict(self, rows: Sequence[tuple[Effect, ...]]) -> np.ndarray:
+        """(R, K, n, C) the channels predicted for every window under each of the R models ``rows``."""
+        k = len(self)
+        effects = [model_effects(r) for r in rows for _ in range(k)]
+        engine = Engine(self.replay.scene, len(effects), params=self.replay_params(), effects=effects)
+        x = np.tile(self.x, (len(rows), 1))
+        for m, r in enumerate(rows):
+            for e in r:
+                if isinstance(e, EncoderOffset):  # the states are the measured angles: the true ones lie off by it
+                    x[m * k : (m + 1) * k, 0:2] -= np.asarray(e.offset)
+        traj = simulate(engine, x, np.tile(self.spool, (len(rows), 1)), np.tile(self.spool_velocity, (len(rows), 1)),
+                        np.tile(self.commands, (len(rows), 1, 1)))
+        channels = self.replay.observations.from_trajectory(traj)[:, self.evaluated]
+        return channels.reshape(len(rows), k, *channels.shape[1:])
+
+    def replay_params(self) -> None:
+        """The nominal parameters (the effects carry every change)."""
+        return None
+
+    def restarted(self, effects: Sequence[Effect]) -> "Windowset":
+        """These windows with their start states re-estimated under the model ``effects`` (multiple shooting's
+        free initial states fitted to each window's head, ``compare.estimate.fit``, from the current ones): a start
+        fitted under the nominal model absorbs part of a missing effect, so every model is judged from its own."""
+        base = self.replay
+        obs, wins = base.observations, base.windows
+        sub = Windows(starts=wins.starts[self.index], head=wins.head, length=wins.length, total=wins.total)
+        fixed = np.zeros((len(self), 9), dtype=bool)
+        stuck = stuck_joints(obs.recording.q, sub, obs.floor.encoder.step)
+        x0 = self.x.copy()
+        for j in range(2):
+            fixed[:, j] = fixed[:, 2 + j] = stuck[:, j]
+        prior = None if obs.has_pressures else self.x[:, 4:8]
+        effects = tuple(effects)
+        found = estimate.fit(obs, sub, x0, self.spool, self.spool_velocity,
+                             lambda n: make_engine(base.scene, n, None, effects), prior=prior, fixed=fixed)
+        starts = found[0] if isinstance(found, tuple) else found  # (StartStates, Trajectory) in compare's newer API
+        return dataclasses.replace(self, x=starts.x)
+
+    def residuals(self, predicted: np.ndarray) -> np.ndarray:
+        """(..., K, n, C) noise-weighted residuals (measured minus predicted over sigma), 0 where unobserved."""
+        r = (self.observed - predicted) / self.sigma
+        return np.where(np.isfinite(r), r, 0.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class Fit:
+    """A fitted candidate set.
+
+    Attributes:
+      candidates: the candidates fitted together.
+      values: their parameters, one (P_i,) array each, SI units.
+      std: their standard deviations, same shapes (NaN where not identifiable).
+      effects: the effect records of the fit (``candidates.model``).
+      cost: the mean squared noise-weighted residual on the training windows, before (null) and after.
+      evaluations: batched rollouts run.
+      elapsed_s: wall time, s.
+      status: ``least_squares``'s message.
+    """
+
+    candidates: tuple[Candidate, ...]
+    values: tuple[np.ndarray, ...]
+    std: tuple[np.ndarray, ...]
+    effects: tuple[Effect, ...]
+    cost: tuple[float, float]
+    evaluations: int
+    elapsed_s: float
+    status: str
+
+    @property
+    def label(self) -> str:
+        return " + ".join(c.label for c in self.candidates)
+
+
+def _effective_samples(r: np.ndarray) -> float:
+    """The number of independent samples in the residuals ``r`` (K, n, C), from their lag-one autocorrelation."""
+    a, b = r[:, 1:], r[:, :-1]
+    rho = float(np.sum(a * b) / max(np.sum(r * r), 1e-300))
+    rho = min(max(rho, 0.0), 0.999)
+    return r.size * (1.0 - rho) / (1.0 + rho)
+
+
+def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.ndarray] | None = None,
+        fixed: Sequence[tuple[Candidate, np.ndarray]] = (), max_evaluations: int = MAX_EVALUATIONS) -> Fit:
+    """Fit the candidates ``cands`` together on ``windows`` (see the module's docstring).
+
+    Args:
+      windows: the training windows.
+      cands: the candidates, their parameters stacked into one vector.
+      start: initial values per candidate (default each one's null value nudged into its bounds).
+      fixed: candidates held at given values (an effect already selected).
+      max_evaluations: the most batched rollouts.
+    """
+    t0 = time.perf_counter()
+    cands = tuple(cands)
+    sizes = [len(c.keys) for c in cands]
+    lower = np.concatenate([c.lower for c in cands])
+    upper = np.concatenate([c.upper for c in cands])
+    scale = np.concatenate([c.scale for c in cands])
+    x0 = np.concatenate(list(start)) if start is not None else np.concatenate([c.null for c in cands])
+    x0 = np.clip(x0, lower + 1e-9 * scale, upper - 1e-9 * scale)
+    steps = STEP * scale
+
+    def split(v: np.ndarray) -> list[np.ndarray]:
+        return np.split(np.asarray(v, dtype=float), np.cumsum(sizes)[:-1])
+
+    def effects_of(v: np.ndarray) -> tuple[Effect, ...]:
+        return model(list(fixed) + list(zip(cands, split(v))))
+
+    cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+    count = [0]
+    first: list[np.ndarray] = []
+
+    def evaluate(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        key = np.asarray(v, dtype=float).tobytes()
+        if key in cache:
+            return cache[key]
+        h = np.where(v + steps <= upper, steps, -steps)
+        trials = [v] + [v + h * (np.arange(v.size) == m) for m in range(v.size)]
+        count[0] += 1
+        try:
+            predicted = windows.predict([effects_of(t) for t in trials])
+            res = windows.residuals(predicted).reshape(len(trials), -1)
+        except (ValueError, RuntimeError, ArithmeticError):
+            size = windows.observed[..., 0].size * windows.observed.shape[-1]
+            level = PENALTY * (np.sqrt(np.mean(first[0] ** 2)) if first else 1e3)
+            res = np.full((len(trials), size), level)
+        if not first:
+            first.append(res[0])
+        jac = ((res[1:] - res[0]) / h[:, None]).T
+        cache.clear()
+        cache[key] = (res[0], jac)
+        return cache[key]
+
+    before = evaluate(np.concatenate([c.null for c in cands]) if start is None else x0)[0]
+    result = least_squares(lambda v: evaluate(v)[0], x0, jac=lambda v: evaluate(v)[1], bounds=(lower, upper),
+                           x_scale=scale, method="trf", max_nfev=max_evaluations)
+    best = result.x
+    if start is not None and np.mean(evaluate(x0)[0] ** 2) < np.mean(evaluate(best)[0] ** 2):
+        best = x0  # the start was better than where the budget of evaluations ended
+    res, jac = evaluate(best)
+    r3 = res.reshape(len(windows), -1, windows.observed.shape[-1])
+    m_eff = max(_effective_samples(r3) - best.size, 1.0)
+    s2 = float(res @ res) / m_eff
+    try:
+        cov = np.linalg.pinv(jac.T @ jac) * s2
+        std = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    except np.linalg.LinAlgError:
+        std = np.full(best.size, np.nan)
+    return Fit(candidates=cands, values=tuple(split(best)), std=tuple(split(std)), effects=effects_of(best),
+               cost=(float(np.mean(before ** 2)), float(np.mean(res ** 2))), evaluations=count[0],
+               elapsed_s=time.perf_counter() - t0, status=str(result.message))

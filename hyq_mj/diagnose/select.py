@@ -1,0 +1,124 @@
+"""Scoring fitted candidates on held-out windows, ranking them, and the verdict.
+
+Every judgement is in noise-floor units: ``S`` is the sum over the held-out windows' evaluated samples and every
+observed channel of (residual / noise std)². For a fit that lowers the nominal model's ``S0`` to ``S1`` with ``P``
+parameters over ``n`` residual scalars:
+
+- ``score = n log(S0 / S1) - P log(n)`` (the Bayesian information criterion's gain, in nats, with the residual
+  variance unknown): significant when > 0;
+- ``gain = (S0 - S1) / S0``, the fraction of the held-out residual removed: a finding must be large as well as
+  significant, ``gain >= Thresholds.minimum`` (the level the blind benchmark's ``none`` recordings, simulated at a
+  finer step with other friction shapes, do not reach);
+- the verdict: ``none`` when no candidate reaches it and the nominal residual is not far above the noise floor;
+  ``found`` when the best candidate (or a pair, by forward selection) reaches it and leaves less than
+  ``Thresholds.leftover`` of the residual that was there (or the residual is back near the noise floor);
+  ``unexplained`` otherwise: structure is there, the candidates remove only part of it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Sequence
+
+import numpy as np
+
+from hyq_mj.diagnose.fit import Fit, Windowset
+
+
+@dataclasses.dataclass(frozen=True)
+class Thresholds:
+    """The verdict's thresholds (calibrated on the blind benchmark's tuning seeds, ``hyq_mj.blind``).
+
+    Attributes:
+      minimum: the least held-out gain (fraction of the nominal residual removed) that counts as a finding.
+      pair: the least further gain (fraction of what the first effect left) for a second effect.
+      leftover: a finding explains the residual when the fraction it leaves is at most this ...
+      floor: ... or when the mean squared residual left is at most this many times the noise floor's (1).
+      structure: a nominal mean squared residual above this many times the floor is structure that a ``none``
+        verdict would ignore: it is ``unexplained`` unless explained.
+    """
+
+    minimum: float = 0.2
+    pair: float = 0.3
+    leftover: float = 0.3
+    floor: float = 4.0
+    structure: float = 1e4
+
+
+@dataclasses.dataclass(frozen=True)
+class Score:
+    """A fit judged on the held-out windows.
+
+    Attributes:
+      fit: the fit.
+      before, after: ``S0`` and ``S1`` (noise-floor units).
+      n: residual scalars.
+      per_channel: (C, 2) the mean squared residual per channel before and after.
+      per_window: (K, 2) the mean squared residual per held-out window before and after.
+    """
+
+    fit: Fit
+    before: float
+    after: float
+    n: int
+    per_channel: np.ndarray
+    per_window: np.ndarray
+
+    @property
+    def parameters(self) -> int:
+        return int(sum(v.size for v in self.fit.values))
+
+    @property
+    def gain(self) -> float:
+        return (self.before - self.after) / self.before if self.before > 0 else 0.0
+
+    @property
+    def score(self) -> float:
+        if self.after <= 0 or self.before <= 0:
+            return 0.0
+        return self.n * math.log(self.before / self.after) - self.parameters * math.log(self.n)
+
+
+def score(held: Windowset, fits: Sequence[Fit], *, restarted: Sequence[Windowset] | None = None) -> list[Score]:
+    """Every fit of ``fits`` judged on the held-out windows ``held`` (the nominal model and all fits one batch);
+    with ``restarted``, fit i is judged from its own start states ``restarted[i]`` (the same windows)."""
+    if restarted is None:
+        predicted = held.predict([()] + [f.effects for f in fits])
+    else:
+        predicted = np.concatenate([held.predict([()])] + [w.predict([f.effects]) for w, f in zip(restarted, fits)])
+    r2 = held.residuals(predicted) ** 2  # (1 + F, K, n, C)
+    valid = np.isfinite(held.observed)
+    n = int(valid.sum())
+    total = r2.sum(axis=(1, 2, 3))
+    channel = r2.sum(axis=(1, 2)) / np.maximum(valid.sum(axis=(0, 1)), 1)
+    window = r2.sum(axis=(2, 3)) / np.maximum(valid.sum(axis=(1, 2)), 1)
+    return [Score(fit=f, before=float(total[0]), after=float(total[i + 1]), n=n,
+                  per_channel=np.column_stack([channel[0], channel[i + 1]]),
+                  per_window=np.column_stack([window[0], window[i + 1]])) for i, f in enumerate(fits)]
+
+
+def ranked(scores: Sequence[Score]) -> list[Score]:
+    """Best first: by score, ties by gain."""
+    return sorted(scores, key=lambda s: (s.score, s.gain), reverse=True)
+
+
+def significant(s: Score, thresholds: Thresholds) -> bool:
+    """A finding: significant and large."""
+    return s.score > 0 and s.gain >= thresholds.minimum
+
+
+def explains(s: Score, thresholds: Thresholds) -> bool:
+    """The fit leaves little of the nominal residual, or a residual near the noise floor."""
+    return (s.after / s.before <= thresholds.leftover) or (s.after / s.n <= thresholds.floor)
+
+
+def verdict(best: Score | None, final: Score | None, thresholds: Thresholds) -> str:
+    """``found``, ``none`` or ``unexplained`` from the best single fit and the final selection (see the module)."""
+    if best is None:
+        return "none"
+    if final is not None and significant(final, thresholds) and explains(final, thresholds):
+        return "found"
+    if significant(best, thresholds) or best.before / best.n > thresholds.structure:
+        return "unexplained"
+    return "none"
