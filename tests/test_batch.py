@@ -93,3 +93,28 @@ def test_bad_batch_arguments():
         batch.reset(np.zeros((2, 1)))
     with pytest.raises(ValueError, match=r"q\[1\] \(knee\) of row 1"):
         batch.reset(np.radians([[-30.0, 60.0], [-30.0, 0.0]]))
+
+
+def test_reset_per_row_with_pressures_and_spools_equals_single_runs():
+    q0 = np.radians([[-30.0, 60.0], [-10.0, 90.0]])
+    p0 = np.array([[[6e6, 9e6], [7e6, 8e6]], [[5e6, 1e7], [8e6, 6e6]]])
+    z0 = np.array([[0.3, -0.2], [-0.4, 0.1]])
+    zd0 = np.array([[5.0, 0.0], [0.0, -3.0]])
+    batch = BatchSimulator(nsim=2, nthread=1)
+    batch.reset(q0, pressures=p0, spool=z0, spool_velocity=zd0)
+    singles = []
+    for i in range(2):
+        sim = Simulator()
+        sim.engine.reset(q0[i], pressures=p0[i], spool=z0[i], spool_velocity=zd0[i])
+        singles.append(sim)
+    np.testing.assert_array_equal(batch.pressures, p0)
+    np.testing.assert_array_equal(batch.spool, z0)
+    for _ in range(300):
+        batch.step([0.2, -0.2])
+        for sim in singles:
+            sim.step([0.2, -0.2])
+    for i, sim in enumerate(singles):
+        np.testing.assert_allclose(batch.q[i], sim.q, atol=1e-12, rtol=0)
+        np.testing.assert_allclose(batch.pressures[i], sim.pressures, atol=1e-5, rtol=0)
+    with pytest.raises(ValueError, match="spool must lie within"):
+        batch.reset(spool=[[0.0, 0.0], [2.0, 0.0]])

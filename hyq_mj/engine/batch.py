@@ -69,11 +69,11 @@ class BatchSimulator:
         self.batch = self.engine.batch
 
     def reset(self, q: np.ndarray | None = None, dq: np.ndarray | None = None, *, pressures: np.ndarray | None = None,
-              spool: np.ndarray | None = None) -> None:
+              spool: np.ndarray | None = None, spool_velocity: np.ndarray | None = None) -> None:
         """Every simulation at rest (or ``dq``) at ``q``, as ``Simulator.reset``; each argument is for all rows
         ((2,), (2, 2)) or per row ((nsim, 2), (nsim, 2, 2)): q rad, dq rad/s, pressures Pa absolute [joint, A/B],
-        spool normalised."""
-        self.engine.reset(q, dq, pressures=pressures, spool=spool)
+        spool normalised, spool_velocity 1/s. Every argument is checked before anything changes."""
+        self.engine.reset(q, dq, pressures=pressures, spool=spool, spool_velocity=spool_velocity)
 
     def step(self, u: np.ndarray) -> None:
         """Advance every simulation 1 ms with valve commands ``u``, (nsim, 2) or (2,) for all; beyond ±1 saturates."""
