@@ -1,0 +1,46 @@
+"""Guesses of the states a recording did not measure: chamber pressures from the load balance and the command
+history, the supply pressure from the pump and relief valve."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hyq_mj.compare.inverse import cylinder_forces
+from hyq_mj.engine.rest import steady_supply_pressure
+from hyq_mj.hydraulics.params import HydraulicParams
+from hyq_mj.recordings.base import Recording
+
+
+def supply_guess(recording: Recording, params: HydraulicParams) -> np.ndarray:
+    """(T,) the supply pressure, Pa: its steady value with the valves closed (the relief valve holds it near
+    there while the pump's flow is not all drawn)."""
+    return np.full(len(recording), steady_supply_pressure(params))
+
+
+def pressure_guess(recording: Recording, params: HydraulicParams, scene: str, spool: np.ndarray) -> np.ndarray:
+    """(T, 2, 2) chamber pressures [joint, A/B], Pa, that produce the force the measured motion needs.
+
+    The force comes from MuJoCo's inverse dynamics at the smoothed measured motion (``inverse.cylinder_forces``).
+    Its split between the chambers (the common level, which the force does not fix) follows the command history:
+    while the valve is open beyond its overlap (``spool``), the chambers sit where the orifices pass the piston's
+    flow, the inflow side near supply and the outflow side near tank in proportion to the flow; inside the overlap
+    the level holds from the last open sample, starting at mid-supply pressure.
+    """
+    ps = steady_supply_pressure(params)
+    p_t = params.fluid.tank_pressure
+    forces = cylinder_forces(recording, scene, params)
+    out = np.empty((len(recording), 2, 2))
+    for j, (cyl, valve) in enumerate(zip(params.cylinders, params.valves)):
+        a1, a2 = cyl.piston_area, cyl.ring_area
+        ov_pos, ov_neg = valve.overlaps
+        level = 0.5 * (ps + p_t)
+        for k in range(len(recording)):
+            z = spool[k, j]
+            if z > ov_pos:  # P->A, B->T open: A high, B low
+                level = 0.5 * (ps + p_t) + 0.25 * (ps - p_t) * min(1.0, (z - ov_pos) / (1 - ov_pos) * 4)
+            elif -z > ov_neg:
+                level = 0.5 * (ps + p_t) - 0.25 * (ps - p_t) * min(1.0, (-z - ov_neg) / (1 - ov_neg) * 4)
+            # pa = level + l a1, pb = level' with force (pa - p_t) a1 - (pb - p_t) a2 = F along (a1, -a2)
+            lam = (forces[k, j] - (level - p_t) * (a1 - a2)) / (a1 * a1 + a2 * a2)
+            out[k, j] = np.clip([level + lam * a1, level - lam * a2], 2e4, ps)
+    return out
