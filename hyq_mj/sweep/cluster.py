@@ -15,6 +15,9 @@ import dataclasses
 import logging
 import os
 import re
+import signal
+import threading
+import time
 import warnings
 from types import TracebackType
 from typing import Callable, Sequence, TypeVar
@@ -26,6 +29,7 @@ Result = TypeVar("Result")
 
 LOOPBACK = "127.0.0.1"
 CONNECT_TIMEOUT = 5.0  # s: how long an address may take to answer before it is called unreachable
+POLL = 0.05  # s between looks at the finished tasks (and at Ctrl-C)
 _ADDRESS = re.compile(r"^(?:(tcp|tls|ws|wss)://)?([A-Za-z0-9][A-Za-z0-9_.\-]*|\[[0-9A-Fa-f:.]+\]):([0-9]{1,5})$")
 
 
@@ -160,18 +164,42 @@ class Cluster:
 
         pending = {self.client.submit(function, item, key=key, pure=False, retries=0): i
                    for i, (item, key) in enumerate(zip(items, keys))}
+        stop = threading.Event()
+        previous = _catch_interrupt(stop)
         try:
-            for future in as_completed(list(pending)):
-                i = pending.pop(future)
-                try:
-                    result = future.result()
-                except KilledWorker:
-                    raise TaskError(f"{keys[i]}: every worker that ran it died (Dask's KilledWorker); "
-                                    "the task itself may crash its process") from None
-                except Exception as error:
-                    raise TaskError(f"{keys[i]} failed: {type(error).__name__}: {error}") from error
-                future.release()
-                on_result(i, result)
+            finished = as_completed(list(pending))
+            while pending:
+                if stop.is_set():  # Ctrl-C, taken here rather than inside a call into Dask's event loop
+                    raise KeyboardInterrupt
+                batch = finished.next_batch(block=False)
+                if not batch:
+                    time.sleep(POLL)
+                    continue
+                for future in batch:
+                    i = pending.pop(future)
+                    try:
+                        result = future.result()
+                    except KilledWorker:
+                        raise TaskError(f"{keys[i]}: every worker that ran it died (Dask's KilledWorker); "
+                                        "the task itself may crash its process") from None
+                    except Exception as error:
+                        raise TaskError(f"{keys[i]} failed: {type(error).__name__}: {error}") from error
+                    future.release()
+                    on_result(i, result)
         finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
             if pending:
                 self.client.cancel(list(pending), force=True)
+
+
+def _catch_interrupt(stop: threading.Event) -> object:
+    """Make Ctrl-C set ``stop`` instead of raising wherever the main thread is; the handler it replaced, or None
+    where that cannot be done (not the main thread) or should not (SIGINT ignored, as in a background job)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    previous = signal.getsignal(signal.SIGINT)
+    if previous in (signal.SIG_IGN, None):
+        return None
+    signal.signal(signal.SIGINT, lambda number, frame: stop.set())
+    return previous

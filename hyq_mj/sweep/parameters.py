@@ -24,7 +24,6 @@ import re
 from typing import Mapping
 
 from hyq_mj.engine.effects import EFFECTS, Effect, Key
-from hyq_mj.engine.effects.base import SHAPES
 from hyq_mj.experiments.tracking import CONTROLLERS
 from hyq_mj.hydraulics.cylinder import CylinderParams
 from hyq_mj.hydraulics.fluid import FluidParams
@@ -153,7 +152,6 @@ def _effect(effect: str, parameter: str, index: str | None, name: str) -> Target
             indices = [(JOINTS.index(words[0]), "AB".index(words[1]))]
         else:
             raise SweepError(f"{name!r}: the index must be [hip], [knee], [hip A], [hip B], [knee A] or [knee B]")
-    assert len(SHAPES[shape]) == len(indices[0])
     return Target(_canonical(f"{effect}.{parameter}", index), "effect", effect, parameter,
                   tuple(sorted({i[0] for i in indices if i})), tuple(Key(effect, parameter, i) for i in indices),
                   spec.unit)
@@ -188,7 +186,7 @@ class Settings:
     Attributes:
       params: the nominal ``HydraulicParams`` (what the controller's overlap compensation knows).
       effects: effect records, in ``EFFECTS`` order.
-      controller: ``"pid"`` or ``"gain_scheduled"``.
+      controller: ``"pid"`` or ``"gain_scheduled"`` (``"none"`` for an open-loop replay).
       gains_scale: (hip, knee) factors on the paper's gains.
       scene: ``"fixed"`` or ``"slider"``.
     """

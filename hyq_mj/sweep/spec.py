@@ -17,7 +17,7 @@ Keys (all optional but ``parameters``):
   0.5 Hz about PID 2's point, ``duration`` s, metrics over the last period or the whole run if shorter) or
   ``"recording"`` (the commands of the file ``recording``, relative to the spec's folder, replayed open loop from
   its first angles for its length or ``duration`` s; metrics on the recorded angle minus the simulated one).
-  ``scene``, ``controller``: the defaults of every row (``"fixed"``, ``"pid"``).
+  ``scene``, ``controller``: the defaults of every row (``"fixed"``, ``"pid"``; a replay has no controller).
   ``design``: ``"grid"`` (every combination, the first parameter varying slowest) or ``"random"`` (``samples``
   rows drawn with ``seed``).
   ``parameters``: name -> a list of values (a grid's values, a random design's choices) or
@@ -43,6 +43,7 @@ from typing import Mapping
 import numpy as np
 
 from hyq_mj.experiments.metrics import Criteria
+from hyq_mj.experiments.tracking import CONTROLLERS
 from hyq_mj.leg import scenes
 from hyq_mj.sweep import cluster
 from hyq_mj.sweep.errors import SweepError
@@ -186,7 +187,13 @@ def from_dict(document: object, *, source: str = "memory", folder: pathlib.Path 
         raise SweepError("description must be a string")
     experiment, recorded_scene = _experiment(d, folder)
     scene = _choice(d.get("scene", recorded_scene or "fixed"), "scene", scenes.SCENES)
-    controller = _choice(d.get("controller", "pid"), "controller", ("pid", "gain_scheduled"))
+    if experiment.kind == "recording":
+        if "controller" in d:
+            raise SweepError("controller: the recording experiment replays the recorded commands open loop, so there "
+                             "is no controller to set")
+        controller = "none"  # the table's controller column for an open-loop replay
+    else:
+        controller = _choice(d.get("controller", "pid"), "controller", CONTROLLERS)
     design = _choice(d.get("design", "grid"), "design", DESIGNS)
     samples = seed = 0
     if design == "random":
