@@ -20,11 +20,14 @@ MAX_LINES = 10  # groups drawn as lines; more are drawn as points
 
 def summary(table: pd.DataFrame, swept: list[str], metric: str, path: pathlib.Path, *, title: str = "") -> Figure:
     """``metric`` of the hip (top) and the knee (bottom) against each numeric swept parameter (one column each),
-    one line per combination of the other swept parameters' values; without numeric ones, one bar per row.
+    coloured by the swept words (controller, scene) and joined by lines where only one number is swept; without
+    numeric ones, one bar per row.
     Rows whose simulation blew up are left out. Saved to ``path`` and returned."""
     ok = table[table["error"] == ""] if "error" in table else table
     numeric = [c for c in swept if pd.api.types.is_numeric_dtype(table[c])][:MAX_PANELS]
-    others = [c for c in swept if c not in numeric or len(numeric) > 1]
+    words = [c for c in swept if not pd.api.types.is_numeric_dtype(table[c])]
+    # one numeric parameter: a line per combination of the others; several: points, coloured by the words only
+    joined = len([c for c in swept if pd.api.types.is_numeric_dtype(table[c])]) == 1
     unit = UNITS.get(metric, "")
     fig = new_figure(figsize=(max(6.4, 4.2 * len(numeric) + 2.0), 6.4))
     axes = fig.subplots(2, max(1, len(numeric)), squeeze=False)
@@ -39,22 +42,22 @@ def summary(table: pd.DataFrame, swept: list[str], metric: str, path: pathlib.Pa
             continue
         for k, x in enumerate(numeric):
             ax = axes[j, k]
-            rest = [c for c in others if c != x]
-            groups = list(ok.groupby(rest, sort=True)) if rest else [((), ok)]
+            groups = list(ok.groupby(words, sort=True)) if words else [((), ok)]
             lines = len(groups) <= MAX_LINES
             for key, group in groups:
                 key = key if isinstance(key, tuple) else (key,)
-                label = ", ".join(f"{c} = {v}" for c, v in zip(rest, key)) or None
+                label = ", ".join(f"{c} = {v}" for c, v in zip(words, key)) or None
                 group = group.sort_values(x)
-                style = "o-" if lines and len(group) > 1 else "o"
-                ax.plot(group[x].to_numpy(), group[column].to_numpy(), style, ms=3, label=label if lines else None)
+                style = "o-" if joined and lines and len(group) > 1 else "o"
+                ax.plot(group[x].to_numpy(), group[column].to_numpy(), style, ms=3, label=label if lines else None,
+                        color=None if lines else "C0")
             ax.set_xlabel(x)
             span = np.nanmax(np.abs(ok[x].to_numpy(dtype=float))) if len(ok) else 1.0
             if span >= 1e4 or 0 < span <= 1e-2:  # 10 M rather than 1.0 with 1e7 beside the axis
                 ax.xaxis.set_major_formatter(EngFormatter())
             ax.set_ylabel(f"{joint} {metric} ({unit})")
             ax.grid(alpha=0.3)
-            if lines and rest and j == 0 and k == len(numeric) - 1:
+            if lines and words and j == 0 and k == len(numeric) - 1:
                 ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     if title:
         fig.suptitle(title, fontsize=10)
