@@ -39,6 +39,7 @@ from hyq_mj.hydraulics.valve import openings, orifice_flow
 JOINTS = ("hip", "knee")
 CHAMBERS = ("A", "B")
 STUCK_SPEED = 0.01  # m/s: a piston slower than this (smoothed) may be held by its seal: any force within breakaway
+CAVITATION_MARGIN = 1.0e5  # Pa above the vapour pressure: a chamber below that may be clamped (cavitating)
 STUCK_SPAN = 20  # samples: ... and so may one that is that slow this near (the soft friction constraint, the
 #                  level set 2 ms late and the smoothing all blur where sticking starts and ends)
 TORQUE = tuple(f"torque_{j}" for j in JOINTS)
@@ -162,17 +163,22 @@ def valve_flows(prep: Prepared, spool: np.ndarray | None = None) -> np.ndarray:
 
 
 def continuity(prep: Prepared, flows: np.ndarray) -> dict[str, np.ndarray]:
-    """The four chambers' continuity residuals (n,) m³/s, smoothed, from ``valve_flows``."""
+    """The four chambers' continuity residuals (n,) m³/s, smoothed, from ``valve_flows``. Where a chamber's
+    pressure comes within ``CAVITATION_MARGIN`` of the vapour pressure (within ``STUCK_SPAN`` samples), the model
+    clamps it and does not conserve its mass: the residual is not judged there (zero)."""
     params = prep.row.params
     beta = params.fluid.bulk_modulus
+    low = params.fluid.vapour_pressure + CAVITATION_MARGIN
     out = {}
     for j, joint in enumerate(JOINTS):
         cyl = params.cylinders[j]
         v = prep.piston_step[:, j]
         v_a, v_b = cyl.chamber_volumes(prep.x_mid[:, j])
-        raw_a = flows[:, j, 0] - cyl.piston_area * v - v_a / beta * prep.dp[:, j, 0]
-        raw_b = flows[:, j, 1] + cyl.ring_area * v - v_b / beta * prep.dp[:, j, 1]
-        out[f"continuity_{joint}_A"], out[f"continuity_{joint}_B"] = smooth(np.column_stack([raw_a, raw_b])).T
+        raw = np.column_stack([flows[:, j, 0] - cyl.piston_area * v - v_a / beta * prep.dp[:, j, 0],
+                               flows[:, j, 1] + cyl.ring_area * v - v_b / beta * prep.dp[:, j, 1]])
+        near = minimum_filter1d(prep.motion.pressures[:, j], 2 * STUCK_SPAN + 1, axis=0, mode="nearest") < low
+        smoothed = np.where(near, 0.0, smooth(np.where(near, 0.0, raw)))
+        out[f"continuity_{joint}_A"], out[f"continuity_{joint}_B"] = smoothed.T
     return out
 
 

@@ -31,7 +31,7 @@ from hyq_mj.engine.trajectory import Trajectory
 METHODS = ("raw", "smooth", "fit")
 STEPS = np.array([1e-5, 1e-5, 2e-3, 2e-3, 1e4, 1e4, 1e4, 1e4, 1e4])
 """Finite-difference steps of the start-state columns (rad, rad/s, Pa): a fraction of the noise floor."""
-PRIOR_PRESSURE = 2e6  # Pa: the spread of an unmeasured chamber pressure's load-balance guess (a weak prior)
+PRIOR_PRESSURE = 1e6  # Pa: the spread of an unmeasured chamber pressure's guess from the command history
 
 
 @dataclasses.dataclass(frozen=True)

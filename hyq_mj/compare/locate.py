@@ -29,10 +29,11 @@ from hyq_mj.compare import equations as eq
 from hyq_mj.compare.conditions import Conditions, bins, conditions
 from hyq_mj.compare.consistency import Correlation, DelayScan, correlations, delay_scan
 from hyq_mj.compare.blas import one_thread
-from hyq_mj.compare.inverse import inverse_model
+from hyq_mj.compare.inverse import Mechanics, inverse_dynamics, inverse_model
 from hyq_mj.compare.replay import Replay
-from hyq_mj.compare.signals import SMOOTHING, spool_history, window_samples
-from hyq_mj.engine.pack import build_row
+from hyq_mj.compare.signals import SMOOTHING, smooth, spool_history, window_samples
+from hyq_mj.compare.windows import Windows
+from hyq_mj.engine.pack import Row, build_row
 from hyq_mj.leg.scenes import CONTROL_TIMESTEP
 
 MARGIN = 11  # samples of a window's own trajectory kept on each side of its evaluated part for the filter
@@ -61,8 +62,11 @@ class Thresholds:
     min_delay: float = 1.5e-3
 
 
-THRESHOLDS = Thresholds(angle=4.0, pressure=1.5, supply=1.5, equation=2.0, delay_gain=1.5)
-"""The thresholds ``hyq_mj.compare.tuning`` chose on its tuning recordings (see there for how)."""
+THRESHOLDS = Thresholds(angle=2.63, pressure=1.41, supply=1.40, equation=1.76, delay_gain=1.20)
+"""The thresholds ``python -m hyq_mj.compare.tuning`` chose on its tuning recordings (each kind's largest ratio
+where nothing was hidden, times 1.2; see there); on its separate evaluation recordings they flagged none of 128
+clean windows and none of 3504 null equation windows, and named the hidden leak, friction, load and delay in 8 of
+8 recordings each."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -158,6 +162,7 @@ class Location:
 
 
 def _rms(x: np.ndarray) -> float:
+    """The RMS of the finite values of ``x``, NaN if none."""
     x = x[np.isfinite(x)]
     return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
 
@@ -181,7 +186,7 @@ def _noisy(replay: Replay, k: int, sl: slice, rng: np.random.Generator) -> eq.Mo
     return eq.Motion(q=q, pressures=p, supply=ps, spool=traj.spool[k, sl])
 
 
-def _equations(replay: Replay, row: object, mechanics: object, spool: np.ndarray
+def _equations(replay: Replay, row: Row, mechanics: Mechanics, spool: np.ndarray
                ) -> tuple[tuple[str, ...], np.ndarray, np.ndarray, eq.Prepared]:
     """(names, the measured residuals (T, E) (NaN where not predicted), the noise references (T, E, draws), the
     measured motion prepared)."""
@@ -232,7 +237,7 @@ def _noise_levels(noise: np.ndarray) -> np.ndarray:
     return out
 
 
-def _filled(values: np.ndarray, wins: object, n: int) -> np.ndarray:
+def _filled(values: np.ndarray, wins: Windows, n: int) -> np.ndarray:
     """A (n,) series from the windows' simulated values (K, steps), each sample from the window that evaluates it,
     the first head from the first window."""
     out = np.empty(n)
@@ -317,20 +322,21 @@ def _packed_with_effects(replay: Replay) -> np.ndarray:
 
 
 def _pred_pressures(replay: Replay) -> np.ndarray:
+    """(T, 2, 2) the replay's predicted chamber pressures, Pa (the first head from the first window)."""
     wins, traj = replay.windows, replay.trajectory
     flat = traj.pressures.reshape(traj.nsim, traj.nstep, 4)
     return np.stack([_filled(flat[:, :, i], wins, wins.total) for i in range(4)], axis=1).reshape(-1, 2, 2)
 
 
-def _lever_only(replay: Replay, mechanics: object) -> np.ndarray:
-    from hyq_mj.compare.inverse import inverse_dynamics
-    from hyq_mj.compare.signals import smooth
-
+def _lever_only(replay: Replay, mechanics: Mechanics) -> np.ndarray:
+    """(T, 2) the lever arms at the recording's smoothed angles, m/rad."""
     q = smooth(replay.observations.recording.q)
     return inverse_dynamics(mechanics, q, np.zeros_like(q), np.zeros_like(q))[1]
 
 
 def _condition_map(conds: Conditions, signals: dict[str, np.ndarray]) -> dict[str, dict[str, dict[str, float]]]:
+    """condition -> signal -> RMS of the (noise-scaled) signal inside and outside the condition, and the share of
+    samples inside."""
     out = {}
     for name, mask in conds.masks.items():
         entry = {}
@@ -345,6 +351,7 @@ def _condition_map(conds: Conditions, signals: dict[str, np.ndarray]) -> dict[st
 
 
 def _binned(values: np.ndarray, count: int, signals: dict[str, np.ndarray]) -> dict[str, object]:
+    """The RMS of every (noise-scaled) signal in ``count`` equal bins of ``values`` (T,)."""
     edges, index = bins(values, count)
     out: dict[str, object] = {"edges": edges}
     for sname, series in signals.items():

@@ -20,7 +20,7 @@ import numpy as np
 from hyq_mj.compare import estimate
 from hyq_mj.compare.blas import one_thread
 from hyq_mj.compare.channels import Observations
-from hyq_mj.compare.guess import pressure_guess, supply_guess
+from hyq_mj.compare.guess import pressure_guess, pressure_history, supply_guess
 from hyq_mj.compare.signals import spool_history
 from hyq_mj.compare.simulate import make_engine, simulate
 from hyq_mj.compare.simulate import start as start_rows
@@ -30,6 +30,7 @@ from hyq_mj.control.pid import PIDGains
 from hyq_mj.control.position import PositionController
 from hyq_mj.control.scheduling import Workspaces
 from hyq_mj.engine.effects.base import Effect
+from hyq_mj.engine.engine import Engine
 from hyq_mj.engine.rest import lever_arms
 from hyq_mj.engine.rollout import closed_loop
 from hyq_mj.engine.pack import build_row
@@ -189,13 +190,15 @@ def _replay(recording: Recording, *, window: float, head: float, start: str, sch
     nominal = _params_after(params, effects)
     z, zd = spool_history(recording.u, nominal.valves)
     s = wins.starts
-    pressures = recording.pressures if obs.has_pressures else pressure_guess(recording, nominal, scene, z)
+
+    def engine_of(n: int) -> Engine:
+        return make_engine(scene, n, params, effects)
+
+    pressures = recording.pressures if obs.has_pressures else pressure_history(recording, nominal, scene, z, zd,
+                                                                                 engine_of)
     supply = recording.supply_pressure if obs.has_supply else supply_guess(recording, nominal)
     x0 = estimate.initial_guess(obs, wins, method="raw" if start == "raw" else "smooth", pressures=pressures,
                                 supply=supply)
-
-    def engine_of(n: int):
-        return make_engine(scene, n, params, effects)
 
     step = floor.encoder.step
     stuck = stuck_joints(recording.q, wins, step) if start == "fit" else np.zeros((len(wins), 2), dtype=bool)
