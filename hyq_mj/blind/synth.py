@@ -112,3 +112,20 @@ def synthesise(spec: Synthesis) -> Recording:
         supply_pressure=np.maximum(seen.supply_pressure[0], 0.0) if spec.pressures else None,
         reference=ref,
         metadata=Metadata(scene="fixed", controller="p", sensors=("synthetic",)))
+
+
+def write_csv(recording: Recording, path) -> None:
+    """``recording`` as the canonical CSV (``python -m hyq_mj.run``'s columns; pressures where recorded)."""
+    cols = {"time_s": recording.time}
+    if recording.reference is not None:
+        cols.update(ref_hip_rad=recording.reference[:, 0], ref_knee_rad=recording.reference[:, 1])
+    cols.update(q_hip_rad=recording.q[:, 0], q_knee_rad=recording.q[:, 1], u_hip=recording.u[:, 0],
+                u_knee=recording.u[:, 1])
+    if recording.pressures is not None:
+        for j, joint in enumerate(("hip", "knee")):
+            for c, chamber in enumerate("AB"):
+                cols[f"p_{joint}_{chamber}_Pa"] = recording.pressures[:, j, c]
+    if recording.supply_pressure is not None:
+        cols["p_supply_Pa"] = recording.supply_pressure
+    table = np.column_stack(list(cols.values()))
+    np.savetxt(path, table, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")

@@ -34,6 +34,15 @@ MAX_EVALUATIONS = 12  # least-squares evaluations per fit (each one batched roll
 PENALTY = 10.0  # a trial that the engine refuses or that blows up: this many times the first residual
 
 
+def _offset(effects: Sequence[Effect]) -> np.ndarray:
+    """(2,) the encoder offset of a model, rad."""
+    out = np.zeros(2)
+    for e in effects:
+        if isinstance(e, EncoderOffset):
+            out += np.asarray(e.offset)
+    return out
+
+
 @dataclasses.dataclass(frozen=True)
 class Windowset:
     """The windows a fit or a score runs over: their indices in the replay and their simulation inputs.
@@ -45,6 +54,8 @@ class Windowset:
       sigma: (C,) the channels' noise std.
       x, spool, spool_velocity, commands: start states (K, 9), spools (K, 2), (K, 2) and commands (K, steps, 2).
       evaluated: slice of the simulated steps that the evaluated samples are.
+      offset: the encoder offset (rad) of the model the start states were estimated under (their angles are the
+        measured ones minus it).
     """
 
     replay: Replay
@@ -56,6 +67,7 @@ class Windowset:
     spool_velocity: np.ndarray
     commands: np.ndarray
     evaluated: slice
+    offset: tuple[float, float] = (0.0, 0.0)
 
     @classmethod
     def of(cls, replay: Replay, index: Sequence[int]) -> "Windowset":
@@ -81,9 +93,9 @@ class Windowset:
         engine = Engine(self.replay.scene, len(effects), params=self.replay_params(), effects=effects)
         x = np.tile(self.x, (len(rows), 1))
         for m, r in enumerate(rows):
-            for e in r:
-                if isinstance(e, EncoderOffset):  # the states are the measured angles: the true ones lie off by it
-                    x[m * k : (m + 1) * k, 0:2] -= np.asarray(e.offset)
+            # the start angles are the measured ones less the offset they were estimated under: the true ones lie
+            # off by the difference
+            x[m * k : (m + 1) * k, 0:2] -= _offset(r) - np.asarray(self.offset)
         traj = simulate(engine, x, np.tile(self.spool, (len(rows), 1)), np.tile(self.spool_velocity, (len(rows), 1)),
                         np.tile(self.commands, (len(rows), 1, 1)))
         channels = self.replay.observations.from_trajectory(traj)[:, self.evaluated]
@@ -110,7 +122,7 @@ class Windowset:
         found = estimate.fit(obs, sub, x0, self.spool, self.spool_velocity,
                              lambda n: make_engine(base.scene, n, None, effects), prior=prior, fixed=fixed)
         starts = found[0] if isinstance(found, tuple) else found  # (StartStates, Trajectory) in compare's newer API
-        return dataclasses.replace(self, x=starts.x)
+        return dataclasses.replace(self, x=starts.x, offset=tuple(float(v) for v in _offset(effects)))
 
     def residuals(self, predicted: np.ndarray) -> np.ndarray:
         """(..., K, n, C) noise-weighted residuals (measured minus predicted over sigma), 0 where unobserved."""
@@ -173,7 +185,7 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
     upper = np.concatenate([c.upper for c in cands])
     scale = np.concatenate([c.scale for c in cands])
     x0 = np.concatenate(list(start)) if start is not None else np.concatenate([c.null for c in cands])
-    x0 = np.clip(x0, lower + 1e-9 * scale, upper - 1e-9 * scale)
+    x0 = np.clip(x0, lower, upper)
     steps = STEP * scale
 
     def split(v: np.ndarray) -> list[np.ndarray]:
@@ -207,10 +219,20 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
         cache[key] = (res[0], jac)
         return cache[key]
 
-    before = evaluate(np.concatenate([c.null for c in cands]) if start is None else x0)[0]
-    result = least_squares(lambda v: evaluate(v)[0], x0, jac=lambda v: evaluate(v)[1], bounds=(lower, upper),
-                           x_scale=scale, method="trf", max_nfev=max_evaluations)
-    best = result.x
+    null = np.concatenate([c.null for c in cands])
+    before = evaluate(null if start is None else x0)[0]
+    # least_squares works on z = (x - null) / scale: its strict-feasibility nudge (1e-10 in the variables' own units)
+    # would throw a conductance of 1e-13 m³/(s·Pa) to the middle of its bounds
+    zlo, zhi = (lower - null) / scale, (upper - null) / scale
+    z0 = np.clip((x0 - null) / scale, zlo, zhi)
+    # a start on a bound stalls the reflective trust region (its scaling is the distance to the bound): one typical
+    # magnitude inside
+    z0 = np.where(z0 - zlo < 0.5, np.minimum(zlo + 1.0, 0.5 * (zlo + zhi)), z0)
+    z0 = np.where(zhi - z0 < 0.5, np.maximum(zhi - 1.0, 0.5 * (zlo + zhi)), z0)
+    result = least_squares(lambda z: evaluate(null + z * scale)[0],
+                           z0, jac=lambda z: evaluate(null + z * scale)[1] * scale, bounds=(zlo, zhi),
+                           x_scale=1.0 if start is None else 0.2, method="trf", max_nfev=max_evaluations)
+    best = np.clip(null + result.x * scale, lower, upper)
     if start is not None and np.mean(evaluate(x0)[0] ** 2) < np.mean(evaluate(best)[0] ** 2):
         best = x0  # the start was better than where the budget of evaluations ended
     res, jac = evaluate(best)

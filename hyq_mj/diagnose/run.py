@@ -16,9 +16,9 @@ from hyq_mj.recordings.base import Recording
 
 FIT_TOP = 4  # candidates fitted in full after the screen
 PAIR_TOP = 2  # second effects tried by forward selection
-MAX_TRAIN = 16  # training windows (evenly spread over the recording's even windows)
-MAX_HELD = 24  # held-out windows (the odd ones, likewise)
-MAX_SCREEN = 8  # training windows the screen runs on
+MAX_TRAIN = 10  # training windows (evenly spread over the recording's even windows)
+MAX_HELD = 12  # held-out windows (the odd ones, likewise)
+MAX_SCREEN = 6  # training windows the screen runs on
 PROBES = (1.0, 10.0)  # typical scales at which the screen probes each parameter
 
 

@@ -39,7 +39,7 @@ class Thresholds:
         verdict would ignore: it is ``unexplained`` unless explained.
     """
 
-    minimum: float = 0.2
+    minimum: float = 0.6
     pair: float = 0.3
     leftover: float = 0.3
     floor: float = 4.0

@@ -1,0 +1,141 @@
+"""The blind benchmark's cases: a hidden truth per case, drawn from a seed.
+
+A case hides one effect, two, none, or one the library lacks (a valve dead time), at a random magnitude from barely
+detectable to large (log-uniform over the ranges below), under one lab excitation, at the finer step and, where
+the physics allows, in another functional form than the candidate's: LuGre friction with changed levels behind
+``friction``, a turbulent leak behind ``external_leakage``, air that dissolves above a saturation pressure behind
+``entrained_air``. The ``none`` cases carry the finer step and a stiff LuGre bristle (a friction shape slightly
+other than the static law's)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from hyq_mj.blind.synth import EXCITATIONS, Synthesis
+from hyq_mj.engine import effects as fx
+from hyq_mj.engine.effects.base import Effect
+
+KINDS = ("one", "two", "none", "outside")
+WEIGHTS = (0.6, 0.15, 0.15, 0.1)
+RANGES = {  # (low, high) of the hidden magnitude, in the unit the truth's record uses
+    "friction": (20.0, 200.0), "external_leakage": (5e-14, 5e-13), "internal_leakage": (5e-14, 5e-13),
+    "entrained_air": (0.002, 0.02), "bulk_modulus": (0.85, 0.5), "supply_droop": (0.8, 0.3),
+    "sensor_delay": (0.002, 0.01), "payload_mass": (0.3, 3.0), "spool_bandwidth": (0.8, 0.4),
+    "encoder_offset": (0.005, 0.05), "valve_overlap": (0.01, 0.08),
+}
+STIFF_BRISTLES = 1e7  # N/m: the LuGre bristle stiffness of every case (friction's shape differs from the static law)
+REFERENCE_DROP = 1e7  # Pa: the drop at which a turbulent leak matches the laminar conductance it stands for
+
+
+@dataclasses.dataclass(frozen=True)
+class Truth:
+    """A hidden effect.
+
+    Attributes:
+      name: the candidate that should name it (or ``"dead_time"`` outside the library).
+      joint: ``"hip"``/``"knee"`` or None; chamber: ``"A"``/``"B"`` or None.
+      value: its magnitude in the candidate's main parameter (for a hidden shape, the value of the candidate's law
+        that stands for it).
+      records: the effect records that simulate it.
+      same_law: whether the truth has the candidate's own law (its fitted value is comparable).
+    """
+
+    name: str
+    joint: str | None
+    chamber: str | None
+    value: float
+    records: tuple[Effect, ...]
+    same_law: bool
+
+    @property
+    def label(self) -> str:
+        where = " ".join(x for x in (self.joint, self.chamber) if x)
+        return f"{self.name}[{where}]" if where else self.name
+
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    """One blind case: its seed, kind, truths and the recording's synthesis."""
+
+    seed: int
+    kind: str
+    truths: tuple[Truth, ...]
+    synthesis: Synthesis
+
+
+def _magnitude(rng: np.random.Generator, name: str) -> float:
+    barely, large = RANGES[name]  # a factor below 1 (bulk modulus, pump, spool) grows as it falls
+    return float(np.exp(np.log(barely) + rng.uniform() * (np.log(large) - np.log(barely))))
+
+
+def truth(name: str, rng: np.random.Generator) -> Truth:
+    """A hidden ``name`` at a random place and magnitude."""
+    j = int(rng.integers(2))
+    c = int(rng.integers(2))
+    v = _magnitude(rng, name)
+    joint, pair = ("hip", "knee")[j], lambda x: tuple(x if i == j else 0.0 for i in range(2))
+    if name == "friction":
+        return Truth(name, joint, None, v, (fx.Friction(coulomb=pair(v), static=pair(1.5 * v)),), False)
+    if name == "external_leakage":
+        k = [[0.0, 0.0], [0.0, 0.0]]
+        k[j][c] = v * REFERENCE_DROP / np.sqrt(2.0 * REFERENCE_DROP)
+        return Truth(name, joint, "AB"[c], v, (fx.TurbulentLeakage(coefficient=k),), False)
+    if name == "internal_leakage":
+        return Truth(name, joint, None, v, (fx.InternalLeakage(conductance=pair(v)),), True)
+    if name == "entrained_air":
+        return Truth(name, joint, None, v, (fx.AirRelease(fraction=pair(v)),), False)
+    if name == "bulk_modulus":
+        return Truth(name, None, None, v, (fx.BulkModulus(factor=v),), True)
+    if name == "supply_droop":
+        return Truth(name, None, None, v, (fx.SupplyDroop(pump_flow=v),), True)
+    if name == "sensor_delay":
+        return Truth(name, None, None, v, (fx.SensorDelay(delay=v),), True)
+    if name == "payload_mass":
+        return Truth(name, None, None, v, (fx.PayloadMass(mass=v),), True)
+    if name == "spool_bandwidth":
+        return Truth(name, joint, None, v, (fx.SpoolBandwidth(frequency=tuple(v if i == j else 1.0
+                                                                               for i in range(2))),), True)
+    if name == "encoder_offset":
+        v *= float(rng.choice([-1.0, 1.0]))
+        return Truth(name, joint, None, v, (fx.EncoderOffset(offset=pair(v)),), True)
+    if name == "valve_overlap":
+        return Truth(name, joint, None, v, (fx.ValveOverlap(size=pair(v)),), True)
+    raise ValueError(f"no hidden form for {name!r}")
+
+
+def case(seed: int, *, duration: float = 4.0) -> Case:
+    """The case of ``seed`` (the same seed, the same case)."""
+    rng = np.random.default_rng(seed)
+    kind = str(rng.choice(KINDS, p=WEIGHTS))
+    names = list(RANGES)
+    truths: tuple[Truth, ...] = ()
+    dead = 0.0
+    if kind == "one":
+        truths = (truth(str(rng.choice(names)), rng),)
+    elif kind == "two":
+        a, b = rng.choice(names, size=2, replace=False)
+        truths = (truth(str(a), rng), truth(str(b), rng))
+    elif kind == "outside":
+        dead = float(rng.uniform(0.010, 0.020))
+        truths = (Truth("dead_time", None, None, dead, (), False),)
+    bristles = (fx.LuGre(sigma0=(STIFF_BRISTLES, STIFF_BRISTLES), sigma1=(0.0, 0.0)),)
+    records = _merged([r for t in truths for r in t.records]) + bristles
+    excitation = str(rng.choice(EXCITATIONS + ("mix",)))
+    return Case(seed=seed, kind=kind, truths=truths,
+                synthesis=Synthesis(excitation=excitation, duration=duration, effects=records, dead_time=dead,
+                                    seed=seed))
+
+
+def _merged(records: list[Effect]) -> tuple[Effect, ...]:
+    """Two records of one effect (two truths of one kind) as one, their changes added."""
+    out: dict[str, Effect] = {}
+    for r in records:
+        if r.NAME in out:
+            keys = type(r).keys(all_parameters=True)
+            a, b, null = out[r.NAME].vector(keys), r.vector(keys), type(r).null().vector(keys)
+            out[r.NAME] = out[r.NAME].with_vector(keys, a + b - null)
+        else:
+            out[r.NAME] = r
+    return tuple(out.values())

@@ -1,0 +1,112 @@
+"""Judging a diagnosis against the hidden truth of a blind case."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from hyq_mj.blind.cases import Case
+from hyq_mj.diagnose.run import Diagnosis
+
+
+@dataclasses.dataclass(frozen=True)
+class Outcome:
+    """One case's result.
+
+    Attributes:
+      seed, kind: the case.
+      truth: the hidden labels (``dead_time`` outside the library, empty for ``none``).
+      verdict: the diagnosis' verdict.
+      found: the labels it named (empty unless ``found``).
+      ranking: the fitted candidates' labels, best first.
+      top1, top3: the (first) true effect named first / within the first three of the ranking (None for ``none``
+        and outside cases).
+      both: for two-effect cases, both named.
+      errors: relative errors of the fitted magnitudes where the truth has the candidate's law, by label.
+      nrmse_before, nrmse_after: mean held-out NRMSE over the channels.
+      elapsed_s: diagnosis wall time.
+    """
+
+    seed: int
+    kind: str
+    truth: tuple[str, ...]
+    verdict: str
+    found: tuple[str, ...]
+    ranking: tuple[str, ...]
+    top1: bool | None
+    top3: bool | None
+    both: bool | None
+    errors: dict[str, float]
+    nrmse_before: float
+    nrmse_after: float
+    elapsed_s: float
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def judge(case: Case, d: Diagnosis) -> Outcome:
+    """The outcome of diagnosis ``d`` of ``case``."""
+    labels = tuple(t.label for t in case.truths)
+    found = tuple(c.label for c in d.selected.fit.candidates) if d.verdict == "found" and d.selected else ()
+    ranking = tuple(s.fit.label for s in d.ranking)
+    top1 = top3 = both = None
+    if case.kind in ("one", "two"):
+        top1 = bool(found) and found[0] in labels
+        named = list(found) + [r for r in ranking if r not in found]
+        top3 = any(label in named[:3] for label in labels)
+        if case.kind == "two":
+            both = all(label in found for label in labels)
+    errors = {}
+    if d.selected is not None and found:
+        for t in case.truths:
+            if not t.same_law or t.label not in found:
+                continue
+            i = found.index(t.label)
+            value = float(d.selected.fit.values[i][0])
+            errors[t.label] = abs(value - t.value) / abs(t.value)
+    before, after = d.nrmse(0), d.nrmse(1)
+    return Outcome(seed=case.seed, kind=case.kind, truth=labels, verdict=d.verdict, found=found, ranking=ranking,
+                   top1=top1, top3=top3, both=both, errors=errors,
+                   nrmse_before=float(np.mean(list(before.values()))), nrmse_after=float(np.mean(list(after.values()))),
+                   elapsed_s=d.elapsed_s)
+
+
+def table(outcomes: list[Outcome]) -> str:
+    """The benchmark's summary: confusion matrix, accuracies, false findings, parameter errors, NRMSE, times."""
+    lines = []
+    truths = sorted({(o.truth[0].split("[")[0] if o.truth else "none") for o in outcomes})
+    answers = sorted({(o.found[0].split("[")[0] if o.found else o.verdict) for o in outcomes})
+    width = max([len(t) for t in truths + answers] + [8])
+    lines.append("confusion matrix (rows: the first hidden effect; columns: the first effect named, or the verdict)")
+    lines.append(" " * (width + 2) + " ".join(a[:width].rjust(width) for a in answers))
+    for t in truths:
+        row = [sum(1 for o in outcomes if (o.truth[0].split("[")[0] if o.truth else "none") == t and
+                   (o.found[0].split("[")[0] if o.found else o.verdict) == a) for a in answers]
+        lines.append(t.ljust(width + 2) + " ".join(str(v).rjust(width) for v in row))
+
+    def rate(values: list[bool]) -> str:
+        return f"{100 * np.mean(values):.0f} % ({sum(values)}/{len(values)})" if values else "n/a (0 cases)"
+
+    lines.append(f"top-1 correct (effect and place), one- and two-effect cases: "
+                 f"{rate([o.top1 for o in outcomes if o.top1 is not None])}")
+    lines.append(f"true effect in the top 3: {rate([o.top3 for o in outcomes if o.top3 is not None])}")
+    lines.append(f"both effects found, two-effect cases: {rate([o.both for o in outcomes if o.both is not None])}")
+    lines.append(f"none cases answered none: {rate([o.verdict == 'none' for o in outcomes if o.kind == 'none'])}")
+    lines.append(f"outside-library cases answered unexplained: "
+                 f"{rate([o.verdict == 'unexplained' for o in outcomes if o.kind == 'outside'])}")
+    errs = [e for o in outcomes for e in o.errors.values()]
+    if errs:
+        lines.append(f"fitted magnitude error where the law is the candidate's: median {100 * np.median(errs):.1f} %, "
+                     f"within 15 %: {rate([e <= 0.15 for e in errs])}")
+    else:
+        lines.append("fitted magnitude error: no case with the candidate's own law was found")
+    for kind in ("one", "two", "none", "outside"):
+        mine = [o for o in outcomes if o.kind == kind]
+        if mine:
+            lines.append(f"held-out NRMSE ({kind}, mean over channels): before {np.mean([o.nrmse_before for o in mine]):.4f}"
+                         f", after {np.mean([o.nrmse_after for o in mine]):.4f}")
+    times = [o.elapsed_s for o in outcomes]
+    lines.append(f"time per recording: median {np.median(times):.1f} s, max {np.max(times):.1f} s")
+    return "\n".join(lines)
