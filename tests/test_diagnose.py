@@ -1,0 +1,62 @@
+"""The diagnosis on synthetic recordings (finer step, sensor noise, quantised angles): a hidden knee leak is found
+with its conductance, a clean recording is ``none``, a valve dead time is not given a confident wrong name."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hyq_mj.blind.synth import Synthesis, synthesise
+from hyq_mj.diagnose.candidates import NAMES, candidates, model
+from hyq_mj.diagnose.run import Options, diagnose
+from hyq_mj.engine import effects as fx
+
+LEAK = 3e-13  # m³/(s·Pa), knee chamber A to tank
+TOLERANCE = 0.25  # relative: measured 0.13 low at the 1e-4 s truth step (the 1 ms model's own error is in it)
+BRISTLES = (fx.LuGre(sigma0=(1e7, 1e7), sigma1=(0.0, 0.0)),)
+FAST = Options(names=("external_leakage", "friction"), fit_top=2, refine_top=1, pair_top=1)
+
+
+def _recording(effects, *, dead_time: float = 0.0):
+    return synthesise(Synthesis(duration=2.0, effects=tuple(effects) + BRISTLES, dead_time=dead_time, seed=5))
+
+
+@pytest.fixture(scope="module")
+def leak():
+    return diagnose(_recording((fx.ExternalLeakage(conductance=((0.0, 0.0), (LEAK, 0.0))),)), options=FAST)
+
+
+def test_candidates_are_the_issue_names_per_place() -> None:
+    labels = [c.label for c in candidates()]
+    assert set(c.name for c in candidates()) == set(NAMES) and len(NAMES) == 11
+    assert "external_leakage[knee A]" in labels and "friction[hip]" in labels and "bulk_modulus" in labels
+    with pytest.raises(ValueError, match="unknown candidate 'leak'"):
+        candidates(["leak"])
+    friction = [c for c in candidates(["friction"]) if c.joints == ("knee",)][0]
+    record = model([(friction, np.array([100.0, 0.0]))])[0]
+    assert record.coulomb == (0.0, 100.0) and record.static == (0.0, 100.0)  # one dry level
+
+
+def test_hidden_knee_leak_is_found_with_its_conductance(leak) -> None:
+    assert leak.verdict == "found"
+    first = leak.selected.fit.candidates[0]
+    assert first.label == "external_leakage[knee A]"
+    value, std = leak.selected.fit.values[0][0], leak.selected.fit.std[0][0]
+    assert abs(value - LEAK) / LEAK < TOLERANCE
+    assert 0 < std < 0.2 * value
+    assert leak.selected.gain > 0.8
+    before, after = leak.nrmse(0), leak.nrmse(1)
+    assert after["q_knee"] < 0.5 * before["q_knee"]
+
+
+def test_clean_recording_is_none() -> None:
+    d = diagnose(_recording(()), options=FAST)
+    assert d.verdict == "none"
+    assert d.effects == ()
+
+
+def test_valve_dead_time_gets_no_confident_wrong_name() -> None:
+    # outside the library: measured, the best candidates remove little of it (held-out gain below the minimum)
+    d = diagnose(_recording((), dead_time=0.015), options=FAST)
+    assert d.verdict in ("unexplained", "none")
+    assert d.effects == ()
