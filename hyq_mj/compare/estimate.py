@@ -6,12 +6,17 @@ a perfect model far above the noise floor. Three estimates:
 
 - ``"raw"``: the angles and pressures of the start sample, the velocity from the smoothing differentiator;
 - ``"smooth"``: all of them from the Savitzky-Golay smoother centred on the start (``signals.smooth``);
-- ``"fit"``: multiple shooting's free initial states: the angles, velocities, chamber pressures (and the supply
-  pressure where measured) of every window fitted by Levenberg-Marquardt to the start sample and the ``head``
-  samples after it, weighted by the noise floor. The finite-difference Jacobian's columns are extra rows of the
-  same engine batch as the residual, so one iteration is one batched rollout over the head for all windows.
+- ``"fit"`` (``fit``): multiple shooting's free initial states. The angles, velocities and chamber pressures of
+  every window (and its supply pressure if asked) are fitted by Levenberg-Marquardt to the start sample and the
+  ``head`` samples after it, weighted by the noise floor (``Observations.weight``), from the smoother's guess. The
+  finite-difference Jacobian's columns are extra rows of the same engine batch as the residual, so one iteration
+  is one batched rollout over the heads for all windows; a Broyden update replaces some of them, and windows whose
+  fit stays poor get more iterations in a batch of their own.
 
-The spools come from the command history in all three (``signals.spool_history``).
+On simulated recordings with encoder quantisation and 20 kPa of pressure noise, a perfect model restarted from
+``"raw"`` or ``"smooth"`` states leaves the angles 5-30x above their noise floor over 0.25 s windows; ``"fit"``
+leaves them within 1.2x (numbers in the README). The spools come from the command history in all three
+(``signals.spool_history``).
 """
 
 from __future__ import annotations
@@ -97,9 +102,11 @@ def _head_residuals(obs: Observations, windows: Windows, x: np.ndarray, predicte
     return r
 
 
-SCHEDULE = ("J", "J", "B")
-"""The default fit: two Levenberg-Marquardt iterations with finite-difference Jacobians, then one with a Broyden
-update (see ``fit``)."""
+SCHEDULE = ("J", "B", "B")
+"""The default fit: one Levenberg-Marquardt iteration with a finite-difference Jacobian, then two with Broyden
+updates (see ``fit``). On eight held-out simulated recordings it left the angles at 1.04x their noise floor on
+average (at most 1.19x), as two finite-difference iterations and a Broyden one did, at 60 % of the cost; one
+finite-difference and one Broyden iteration left them at 1.07x (at most 1.27x)."""
 
 
 REFINE_ABOVE = 1.3  # a window whose head cost stays above this after the schedule gets more "J" iterations
@@ -258,8 +265,9 @@ def _broyden(jac: np.ndarray, r0: np.ndarray, r1: np.ndarray, delta: np.ndarray)
 
 def _steps(jac: np.ndarray, r: np.ndarray, lam: np.ndarray) -> np.ndarray:
     """(K, P) Levenberg-Marquardt steps of K independent problems: Jacobians (K, M, P) and residuals (K, M), damping
-    (K,) on Marquardt's diagonal scaling; a column of zeros (a held state) gets no step (no BLAS calls per window: small matrix products are slow through a
-    threaded BLAS on a busy machine)."""
+    (K,) on Marquardt's diagonal scaling; a column of zeros (a held state) gets no step. No BLAS call per
+    window: small matrix products are slow through a threaded BLAS on a busy machine.
+    """
     a = np.einsum("kmi,kmj->kij", jac, jac)
     g = np.einsum("kmi,km->ki", jac, r)
     d = np.einsum("kii->ki", a)

@@ -105,7 +105,8 @@ def condition_map(location: Location) -> bytes:
 
 
 def worst_windows(location: Location, *, count: int = 3) -> bytes:
-    """Measured and predicted signals in the windows that depart most."""
+    """Measured and predicted signals in the windows that depart most (the head, shaded, with the trajectory
+    fitted to it dotted)."""
     replay = location.replay
     obs, wins = replay.observations, replay.windows
     score = np.nanmax(np.concatenate([location.channel_ratio, location.equation_ratio], axis=1), axis=1)
@@ -122,6 +123,8 @@ def worst_windows(location: Location, *, count: int = 3) -> bytes:
             c = obs.names.index(n)
             scale, unit = (180 / math.pi, "deg") if n.startswith("q_") else (1e-6, "MPa")
             ax.plot(t[sl], obs.values[sl, c] * scale, lw=0.6, color="k", label="measured")
+            fitted = obs.from_trajectory(replay.trajectory)[k, : ev.start - sl.start - 1, c]
+            ax.plot(t[sl.start + 1 : ev.start], fitted * scale, lw=0.8, color="C3", ls=":", label="fitted head")
             ax.plot(t[ev], replay.prediction.values[ev, c] * scale, lw=0.9, color="C3", label="predicted")
             head = slice(sl.start, ev.start)
             ax.axvspan(t[head.start], t[max(head.start, head.stop - 1)], color="#dddddd", lw=0)

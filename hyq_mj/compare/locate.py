@@ -62,7 +62,7 @@ class Thresholds:
     min_delay: float = 1.5e-3
 
 
-THRESHOLDS = Thresholds(angle=2.63, pressure=1.41, supply=1.40, equation=1.76, delay_gain=1.20)
+THRESHOLDS = Thresholds(angle=2.63, pressure=1.41, supply=1.40, equation=1.68, delay_gain=1.20)
 """The thresholds ``python -m hyq_mj.compare.tuning`` chose on its tuning recordings (each kind's largest ratio
 where nothing was hidden, times 1.2; see there); on its separate evaluation recordings they flagged none of 128
 clean windows and none of 3504 null equation windows, and named the hidden leak, friction, load and delay in 8 of
@@ -289,7 +289,8 @@ def _locate(replay: Replay, thresholds: Thresholds) -> Location:
     bounds = wins.bounds(rec.time)
     for k in range(k_count):
         ch = {n: float(channel_ratio[k, c]) for c, n in enumerate(obs.names) if channel_ratio[k, c] > kinds[c]}
-        eqs = {n: float(equation_ratio[k, m]) for m, n in enumerate(names) if equation_ratio[k, m] > thresholds.equation}
+        eqs = {n: float(equation_ratio[k, m]) for m, n in enumerate(names)
+               if equation_ratio[k, m] > thresholds.equation}
         if ch or eqs:
             flagged.append(WindowFlag(index=k, start=float(bounds[k, 0]), end=float(bounds[k, 1]), channels=ch,
                                       equations=eqs, conditions=conds.present(wins.evaluated(k))))

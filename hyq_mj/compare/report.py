@@ -166,9 +166,9 @@ def html_report(location: Location, baselines: dict[str, Prediction], doc: dict,
     sc = doc["sensor_consistency"]
     parts.append("<h2>Sensor consistency</h2>")
     if sc["delay_s"] is not None:
+        verdict = "reported" if sc["delay_reported"] else "not significant"
         parts.append(f"<p>Delay scan of the chambers' continuity: best lag {sc['delay_s'] * 1e3:.2f} ms, fitting "
-                     f"{sc['delay_gain']:.2f}× better than no lag ({'reported' if sc['delay_reported'] else 'not significant'}"
-                     f").</p>")
+                     f"{sc['delay_gain']:.2f}× better than no lag ({verdict}).</p>")
     parts.append(_table(["channel", "white", "max |autocorr.|", "bound", "independent of inputs",
                          "max |cross-corr.| hip / knee", "lag of max (s) hip / knee"],
                         [[c, d["white"], d["max_autocorrelation"], d["whiteness_bound"], d["independent"],
