@@ -3,6 +3,9 @@ replays at its noise floor; the fitted start states are what gets it there; rest
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -10,7 +13,7 @@ from hyq_mj.compare.locate import locate
 from hyq_mj.compare.replay import closed_loop_replay, free_run, nrmse, replay
 from hyq_mj.compare.signals import spool_history
 from hyq_mj.compare.simulate import make_engine
-from hyq_mj.compare.synthetic import pid_gains_volts, simulated, write_csv
+from hyq_mj.compare.synthetic import pid_gains_volts, simulated, with_sensor_noise, write_csv
 from hyq_mj.compare.windows import Windows
 from hyq_mj.engine.restart import restart
 from hyq_mj.engine.rollout import InitialState, rollout
@@ -46,6 +49,16 @@ def test_a_simulated_recording_with_sensor_noise_replays_at_the_noise_floor(whic
     location = locate(rep)
     assert location.flagged == [], [(w.start, w.channels, w.equations) for w in location.flagged]
     assert location.findings == []
+
+
+def test_a_csv_that_python_m_hyq_mj_run_wrote_with_sensor_noise_added_replays_at_the_noise_floor(tmp_path):
+    subprocess.run([sys.executable, "-m", "hyq_mj.run", "--cycles", "1", "--controller", "pid", "--quiet", "--out",
+                    str(tmp_path / "run")], check=True, capture_output=True, timeout=300)
+    recording = with_sensor_noise(load(tmp_path / "run" / "pid.csv"), seed=2)
+    rep = replay(recording)
+    ratios = _ratios(rep)
+    assert max(ratios.values()) <= 1.2, ratios
+    assert locate(rep).flagged == []
 
 
 def test_restarting_from_the_samples_leaves_the_angles_far_above_the_floor_and_the_fit_does_not(pulses):

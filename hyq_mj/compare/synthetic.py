@@ -179,6 +179,23 @@ def simulated(
                      metadata=metadata)
 
 
+def with_sensor_noise(recording: Recording, *, pressure_std: float = PRESSURE_NOISE, counts: int = COUNTS,
+                      seed: int = 1) -> Recording:
+    """``recording`` (noise-free, e.g. a CSV ``python -m hyq_mj.run`` wrote) as the leg's sensors would report it:
+    angles quantised to ``counts`` per revolution, white noise of ``pressure_std`` Pa on every pressure."""
+    rng = np.random.default_rng(seed)
+    step = 2.0 * np.pi / counts
+    noisy = {"q": np.round(recording.q / step) * step}
+    if recording.pressures is not None:
+        noisy["pressures"] = np.maximum(recording.pressures + rng.normal(0.0, pressure_std, recording.pressures.shape),
+                                        0.0)
+    if recording.supply_pressure is not None:
+        noisy["supply_pressure"] = np.maximum(
+            recording.supply_pressure + rng.normal(0.0, pressure_std, recording.supply_pressure.shape), 0.0)
+    notes = (*recording.metadata.notes, f"sensor noise added: {counts} counts/rev, {pressure_std:g} Pa")
+    return dataclasses.replace(recording, **noisy, metadata=dataclasses.replace(recording.metadata, notes=notes))
+
+
 def write_csv(recording: Recording, path: str | pathlib.Path) -> pathlib.Path:
     """Write ``recording`` in the layout ``python -m hyq_mj.run`` writes (references as NaN-free zeros where the
     recording has none are left out with their columns). Returns the path."""
