@@ -8,6 +8,8 @@ from typing import Callable
 import numpy as np
 
 from hyq_mj.compare.inverse import cylinder_forces
+from hyq_mj.compare.signals import smooth
+from hyq_mj.compare.simulate import simulate
 from hyq_mj.engine.engine import Engine
 from hyq_mj.engine.rest import steady_supply_pressure
 from hyq_mj.hydraulics.params import HydraulicParams
@@ -24,10 +26,10 @@ def pressure_guess(recording: Recording, params: HydraulicParams, scene: str, sp
     """(T, 2, 2) chamber pressures [joint, A/B], Pa, that produce the force the measured motion needs.
 
     The force comes from MuJoCo's inverse dynamics at the smoothed measured motion (``inverse.cylinder_forces``).
-    Its split between the chambers (the common level, which the force does not fix) follows the command history:
-    while the valve is open beyond its overlap (``spool``), the chambers sit where the orifices pass the piston's
-    flow, the inflow side near supply and the outflow side near tank in proportion to the flow; inside the overlap
-    the level holds from the last open sample, starting at mid-supply pressure.
+    Its split between the chambers (the common level, which the force does not fix) follows the command history,
+    roughly: at mid-supply pressure while the valve sits inside its overlap (held from the last open sample), up
+    to a quarter of the supply pressure above it (P->A open) or below it (P->B open) as the spool opens past the
+    overlap, the full shift at a quarter of the opening. ``pressure_history`` refines it by simulation.
     """
     ps = steady_supply_pressure(params)
     p_t = params.fluid.tank_pressure
@@ -58,9 +60,6 @@ def pressure_history(recording: Recording, params: HydraulicParams, scene: str, 
     balance, ``pressure_guess``). The force the pressures make is fixed by the motion; their common level, which
     the angles cannot show, is a memory of the valve's openings, and this carries it from window to window.
     """
-    from hyq_mj.compare.signals import smooth  # noqa: PLC0415
-    from hyq_mj.compare.simulate import simulate  # noqa: PLC0415
-
     n = len(recording)
     out = np.empty((n, 2, 2))
     out[0] = pressure_guess(recording, params, scene, spool)[0]
