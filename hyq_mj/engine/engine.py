@@ -132,8 +132,11 @@ class Engine:
         base.opt.timestep = self.timestep
         self._check_model(base)
         substep = self.timestep / self.n_sub
-        self.rows: tuple[Row, ...] = tuple(
-            build_row(p, e, closed_lengths=self.index.closed_length, substep=substep) for p, e in specs)
+        built: dict[tuple, Row] = {}  # rows with equal parameters and effects are built once
+        for spec in specs:
+            if spec not in built:
+                built[spec] = build_row(*spec, closed_lengths=self.index.closed_length, substep=substep)
+        self.rows: tuple[Row, ...] = tuple(built[spec] for spec in specs)
         for i, row in enumerate(self.rows):
             self._check_strokes(row, i)
         self.state = np.zeros((nsim, L.STATE_SIZE))
