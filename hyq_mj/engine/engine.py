@@ -133,9 +133,11 @@ class Engine:
         self._check_model(base)
         substep = self.timestep / self.n_sub
         built: dict[tuple, Row] = {}  # rows with equal parameters and effects are built once
+        spools: dict = {}  # and each valve's spool transition once
         for spec in specs:
             if spec not in built:
-                built[spec] = build_row(*spec, closed_lengths=self.index.closed_length, substep=substep)
+                built[spec] = build_row(*spec, closed_lengths=self.index.closed_length, substep=substep,
+                                        spools=spools)
         self.rows: tuple[Row, ...] = tuple(built[spec] for spec in specs)
         for i, row in enumerate(self.rows):
             self._check_strokes(row, i)

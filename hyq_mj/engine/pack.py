@@ -66,7 +66,7 @@ def effect_set(effects: Iterable[Effect], where: str = "effects") -> tuple[Effec
 
 
 def build_row(nominal: HydraulicParams, effects: Sequence[Effect], *, closed_lengths: np.ndarray,
-              substep: float) -> Row:
+              substep: float, spools: dict | None = None) -> Row:
     """The row that runs ``nominal`` with ``effects`` applied in order.
 
     Args:
@@ -76,7 +76,7 @@ def build_row(nominal: HydraulicParams, effects: Sequence[Effect], *, closed_len
     params = nominal
     for effect in effects:
         params = effect.apply(params)
-    packed = pack(params, closed_lengths=closed_lengths, substep=substep)
+    packed = pack(params, closed_lengths=closed_lengths, substep=substep, spools=spools)
     for effect in effects:
         effect.pack(packed)
     return Row(
@@ -91,12 +91,22 @@ def build_row(nominal: HydraulicParams, effects: Sequence[Effect], *, closed_len
     )
 
 
-def pack(params: HydraulicParams, *, closed_lengths: np.ndarray, substep: float) -> np.ndarray:
-    """The kernel's parameter row of ``params``, shape (PARAM_SIZE,), every effect column at its null value."""
+def pack(params: HydraulicParams, *, closed_lengths: np.ndarray, substep: float,
+         spools: dict | None = None) -> np.ndarray:
+    """The kernel's parameter row of ``params``, shape (PARAM_SIZE,), every effect column at its null value.
+
+    ``spools``, if given, is a dict the caller keeps for one batch of rows: the spool transitions (a matrix
+    exponential each) are computed once per distinct valve and step, and looked up there after.
+    """
     row = np.zeros(L.PARAM_SIZE)
     for j, (valve, cyl, fr) in enumerate(zip(params.valves, params.cylinders, params.frictions)):
         o = j * L.JOINT_PARAMS
-        phi, gamma = valve.spool_transition(substep)
+        key = (valve.spool_frequency, valve.spool_damping, substep)
+        if spools is None or key not in spools:
+            transition = valve.spool_transition(substep)
+            if spools is not None:
+                spools[key] = transition
+        phi, gamma = transition if spools is None else spools[key]
         ov_pos, ov_neg = valve.overlaps
         row[o + L.KV] = valve.flow_coefficient
         row[o + L.LEAK] = valve.leakage_conductance
