@@ -118,3 +118,26 @@ def test_reset_per_row_with_pressures_and_spools_equals_single_runs():
         np.testing.assert_allclose(batch.pressures[i], sim.pressures, atol=1e-5, rtol=0)
     with pytest.raises(ValueError, match="spool must lie within"):
         batch.reset(spool=[[0.0, 0.0], [2.0, 0.0]])
+
+
+def test_every_read_out_of_the_single_simulator_with_a_leading_axis():
+    names = [n for n in dir(Simulator) if isinstance(getattr(Simulator, n), property)]
+    batch = BatchSimulator(nsim=2, nthread=1)
+    sims = [Simulator(), Simulator()]
+    q0 = np.radians([[-30.0, 60.0], [-10.0, 80.0]])
+    batch.reset(q0)
+    for sim, q in zip(sims, q0):
+        sim.reset(q)
+    for _ in range(50):
+        batch.step([[0.3, -0.2], [-0.3, 0.4]])
+        sims[0].step([0.3, -0.2])
+        sims[1].step([-0.3, 0.4])
+    missing = [n for n in names if not hasattr(BatchSimulator, n)]
+    assert not missing, missing
+    assert batch.hydraulics == (sims[0].hydraulics, sims[1].hydraulics)
+    for name in names:
+        if name == "hydraulics":
+            continue
+        for i, sim in enumerate(sims):
+            np.testing.assert_allclose(np.asarray(getattr(batch, name))[i], getattr(sim, name), rtol=1e-12,
+                                       atol=1e-9, err_msg=name)

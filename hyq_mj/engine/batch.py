@@ -67,6 +67,13 @@ class BatchSimulator:
         self.effects = tuple(r.effects for r in self.engine.rows)
         self.index = self.engine.index
         self.batch = self.engine.batch
+        model = self.engine.model
+        adr, cols = model.ten_J_rowadr, model.ten_J_colind
+        self._moment_at = np.array([adr[t] + list(cols[adr[t] : adr[t] + model.ten_J_rownnz[t]]).index(dof)
+                                    for t, dof in zip(self.index.tendon, self.index.dof)])
+        # a derived field, copied out after every call of the batch (bound now: a field bound between calls reads
+        # zero until the next call)
+        self._ten_J = None if self.batch is None else self.batch.bind("ten_J")
 
     def reset(self, q: np.ndarray | None = None, dq: np.ndarray | None = None, *, pressures: np.ndarray | None = None,
               spool: np.ndarray | None = None, spool_velocity: np.ndarray | None = None) -> None:
@@ -139,6 +146,29 @@ class BatchSimulator:
     def piston_position(self) -> np.ndarray:
         """(nsim, 2) m, 0 = fully retracted."""
         return self.cylinder_length - self.index.closed_length
+
+    @property
+    def hydraulics(self) -> tuple[HydraulicParams, ...]:
+        """Per row, the parameters the step integrates: ``params`` as the effects change them."""
+        return tuple(r.params for r in self.engine.rows)
+
+    @property
+    def lever_arm(self) -> np.ndarray:
+        """(nsim, 2) signed lever arms dc/dq of the cylinders about their joints, m/rad, at the last step (after a
+        reset of a batch of N > 1: those of MuJoCo's reset, until the first step)."""
+        if self.batch is None:
+            return self.engine.data.ten_J[self._moment_at][None].copy()
+        return self._ten_J[:, self._moment_at].copy()
+
+    @property
+    def polarity(self) -> np.ndarray:
+        """(nsim, 2) sign of dq/du per joint (see ``Simulator.polarity``)."""
+        return np.sign(self.lever_arm)
+
+    @property
+    def joint_torque(self) -> np.ndarray:
+        """(nsim, 2) cylinder torques about the joints, N·m: lever arm × force."""
+        return self.lever_arm * self.cylinder_force
 
     @property
     def piston_velocity(self) -> np.ndarray:
