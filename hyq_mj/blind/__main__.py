@@ -1,4 +1,8 @@
-"""``python -m hyq_mj.blind [--cases N] [--seed S] [--out DIR] [--duration T]``: the blind benchmark.
+"""``python -m hyq_mj.blind [--cases N] [--seed S] [--out DIR] [--duration T] [--scheduler ADDRESS] [--workers N]``:
+the blind benchmark.
+
+The cases run one after the other in this process by default; with ``--scheduler`` (a running Dask cluster) or
+``--workers N`` (an embedded cluster of N processes) each case is one task there (``hyq_mj.sweep.cluster``).
 
 Seeds below 1000 are the tuning range (the thresholds were looked at on them); the default ``--seed 1000`` reports
 on cases the thresholds never saw.
@@ -7,6 +11,7 @@ on cases the thresholds never saw.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import pathlib
 import sys
@@ -27,6 +32,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", help="a new (or empty) folder for the recordings and results.json")
     p.add_argument("--fast", action="store_true",
                    help="fewer fits per diagnosis (two candidates in full, one refit, one pair): for CI")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="one task per case on the running Dask scheduler at ADDRESS")
+    p.add_argument("--workers", type=int, metavar="N", help="one task per case on an embedded cluster of N worker "
+                                                            "processes (0: this process)")
     args = p.parse_args(argv)
     prog = "python -m hyq_mj.blind"
     if args.cases < 1 or args.seed < 0 or not (1.0 <= args.duration <= 120.0):
@@ -37,26 +45,48 @@ def main(argv: list[str] | None = None) -> int:
         if out.exists() and (not out.is_dir() or any(out.iterdir())):
             sys.stderr.write(f"{prog}: error: {out} exists and is not an empty folder; nothing is written over it\n")
             return 2
-        out.mkdir(parents=True, exist_ok=True)
-    from hyq_mj.blind.cases import case
-    from hyq_mj.blind.score import judge, table
-    from hyq_mj.blind.synth import synthesise, write_csv
-    from hyq_mj.diagnose.run import Options, diagnose
+    import logging
 
-    options = Options(fit_top=2, refine_top=1, pair_top=1) if args.fast else Options()
+    from hyq_mj.blind.score import table
+    from hyq_mj.blind.synth import write_csv
+    from hyq_mj.sweep.cluster import Cluster, ClusterOption
+    from hyq_mj.sweep.errors import SweepError, TaskError
 
-    outcomes = []
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    try:
+        option = ClusterOption(address=args.scheduler,
+                               workers=0 if args.scheduler is None and args.workers is None else args.workers)
+    except SweepError as error:
+        sys.stderr.write(f"{prog}: error: {error}\n")
+        return 2
+    seeds = list(range(args.seed, args.seed + args.cases))
+    jobs = [_Job(seed=s, duration=args.duration, fast=args.fast) for s in seeds]
+    found: dict[int, object] = {}
     t0 = time.perf_counter()
-    for seed in range(args.seed, args.seed + args.cases):
-        c = case(seed, duration=args.duration)
-        recording = synthesise(c.synthesis)
+
+    def done(i: int, result: tuple) -> None:
+        o, kind, excitation, recording = result
         if out is not None:
-            write_csv(recording, out / f"case{seed}.csv")
-        o = judge(c, diagnose(recording, options=options))
-        outcomes.append(o)
-        print(f"case {seed} ({c.kind}, {c.synthesis.excitation}): truth {', '.join(o.truth) or 'none'} -> "
+            write_csv(recording, out / f"case{o.seed}.csv")
+        found[i] = o
+        print(f"case {o.seed} ({kind}, {excitation}): truth {', '.join(o.truth) or 'none'} -> "
               f"{o.verdict} {', '.join(o.found)}; ranking {', '.join(o.ranking[:3])}; "
               f"{o.elapsed_s:.1f} s", flush=True)
+
+    try:
+        with Cluster(option) as cluster:  # an unreachable scheduler fails here, before any work
+            if out is not None:
+                out.mkdir(parents=True, exist_ok=True)
+            cluster.run(_one_case, jobs, keys=[f"blind-case-{s}" for s in seeds], on_result=done)
+    except SweepError as error:
+        sys.stderr.write(f"{prog}: error: {' '.join(str(error).split())}\n")
+        return 2
+    except TaskError as error:
+        sys.stderr.write(f"{prog}: error: {' '.join(str(error).split())}\n")
+        return 1
+    except KeyboardInterrupt:
+        return 130
+    outcomes = [found[i] for i in range(len(jobs))]
     print()
     print(table(outcomes))
     print(f"total {time.perf_counter() - t0:.0f} s for {len(outcomes)} cases")
@@ -64,6 +94,28 @@ def main(argv: list[str] | None = None) -> int:
         (out / "results.json").write_text(json.dumps([o.as_dict() for o in outcomes], indent=2) + "\n",
                                           encoding="utf-8")
     return 0
+
+
+@dataclasses.dataclass(frozen=True)
+class _Job:
+    """One case to run (it pickles, for a Dask worker)."""
+
+    seed: int
+    duration: float
+    fast: bool
+
+
+def _one_case(job: _Job) -> tuple:
+    """Synthesise, diagnose and judge one case: its outcome, kind, excitation and recording."""
+    from hyq_mj.blind.cases import case
+    from hyq_mj.blind.score import judge
+    from hyq_mj.blind.synth import synthesise
+    from hyq_mj.diagnose.run import Options, diagnose
+
+    options = Options(fit_top=2, refine_top=1, pair_top=1) if job.fast else Options()
+    c = case(job.seed, duration=job.duration)
+    recording = synthesise(c.synthesis)
+    return judge(c, diagnose(recording, options=options)), c.kind, c.synthesis.excitation, recording
 
 
 if __name__ == "__main__":
