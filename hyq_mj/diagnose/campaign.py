@@ -13,10 +13,11 @@ import csv
 import dataclasses
 import glob
 import json
+import math
 import pathlib
 import tempfile
 import time
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 from hyq_mj.sweep.cluster import Cluster, ClusterOption
 from hyq_mj.sweep.errors import SweepError
@@ -69,7 +70,7 @@ class Task:
 
 
 def _mean(values: dict[str, float]) -> float | None:
-    finite = [v for v in values.values() if v == v and v != float("inf")]
+    finite = [v for v in values.values() if math.isfinite(v)]
     return round(sum(finite) / len(finite), 6) if finite else None
 
 
@@ -92,7 +93,7 @@ def diagnose_one(task: Task) -> tuple[dict, dict[str, bytes]]:
                    nrmse_before=_mean(d.nrmse(0)), nrmse_after=_mean(d.nrmse(1)),
                    elapsed_s=round(time.perf_counter() - t0, 3), error="")
         return row, files
-    except Exception as error:  # the row says it; the campaign goes on
+    except Exception as error:  # noqa: BLE001 - the row says it; the campaign goes on
         row.update(verdict="error", elapsed_s=round(time.perf_counter() - t0, 3),
                    error=f"{type(error).__name__}: {' '.join(str(error).split())}")
         return row, {}
