@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import json
 import math
 import numbers
+import pathlib
 
 
 def _name(record: object, field: str) -> str:
@@ -59,3 +61,17 @@ def pair(value: object, name: str, unit: str) -> tuple[float, float]:
     if len(items) != 2 or isinstance(value, (str, bytes)) or not all(math.isfinite(v) for v in items):
         raise ValueError(f"{name} must be two finite numbers (hip, knee) in {unit}, got {value!r}")
     return items[0], items[1]
+
+
+def read_json(path: "str | pathlib.Path") -> object:
+    """The JSON document in the text file ``path``; a missing, unreadable or malformed file is a ``ValueError``
+    whose message says which (``no such file``, ``cannot be read as a text file (...)``, ``not valid JSON (...)``),
+    for the caller to prefix with the option or file it came from."""
+    try:
+        return json.loads(pathlib.Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError("no such file") from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ValueError(f"cannot be read as a text file ({error})") from None
+    except json.JSONDecodeError as error:
+        raise ValueError(f"not valid JSON ({error})") from None

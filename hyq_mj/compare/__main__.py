@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import json
 import math
 import pathlib
 import sys
@@ -13,6 +12,8 @@ import time
 from typing import Sequence
 
 from tqdm import tqdm
+
+from hyq_mj import _validate
 
 LONG = 10.0  # s: recordings at least this long get a progress bar
 
@@ -58,13 +59,9 @@ def _columns(path: str | None) -> dict | None:
         return None
     file = pathlib.Path(path)
     try:
-        data = json.loads(file.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise CompareError(f"--columns {file}: no such file") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise CompareError(f"--columns {file}: cannot be read as a text file ({error})") from None
-    except json.JSONDecodeError as error:
-        raise CompareError(f"--columns {file}: not valid JSON ({error})") from None
+        data = _validate.read_json(file)
+    except ValueError as error:
+        raise CompareError(f"--columns {file}: {error}") from None
     if not isinstance(data, dict):
         raise CompareError(f"--columns {file}: expected a JSON object (the sidecar's form), got "
                            f"{type(data).__name__}")

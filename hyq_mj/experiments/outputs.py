@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
-import json
 import pathlib
 
 import numpy as np
 
+from hyq_mj import _validate
 from hyq_mj.control.pid import PIDGains
 from hyq_mj.control.paper import FULL_SCALE, normalised
 from hyq_mj.experiments.tracking import JOINTS, Run
@@ -170,13 +170,9 @@ def read_gains(path: str) -> dict[str, object]:
     normalised ``PIDGains``."""
     file = pathlib.Path(path)
     try:
-        data = json.loads(file.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise OutputError(f"--gains {file}: no such file") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise OutputError(f"--gains {file}: cannot be read as a text file ({error})") from None
-    except json.JSONDecodeError as error:
-        raise OutputError(f"--gains {file}: not valid JSON ({error})") from None
+        data = _validate.read_json(file)
+    except ValueError as error:
+        raise OutputError(f"--gains {file}: {error}") from None
     where = str(file)
     if isinstance(data, dict) and "gains" in data:  # a tune.json, or any document that carries its gains there
         data, where = data["gains"], f"{file}: gains"

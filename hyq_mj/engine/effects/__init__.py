@@ -10,6 +10,7 @@ import json
 import pathlib
 from typing import Iterable
 
+from hyq_mj import _validate
 from hyq_mj.engine.effects.base import Effect, EffectError, Key, Parameter
 from hyq_mj.engine.effects.fluid import AirRelease, BulkModulus, EntrainedAir
 from hyq_mj.engine.effects.friction import Friction, LuGre
@@ -63,11 +64,9 @@ def load(path: str | pathlib.Path) -> tuple[Effect, ...]:
     ``Simulator(effects=load(path))``; a missing, unreadable or malformed file is an ``EffectError`` naming it."""
     path = pathlib.Path(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise EffectError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise EffectError(f"{path}: not a readable JSON file ({error})") from None
+        data = _validate.read_json(path)
+    except ValueError as error:
+        raise EffectError(f"{path}: {error}") from None
     if not isinstance(data, dict) or "effects" not in data:
         raise EffectError(f"{path}: expected an object with an 'effects' list")
     try:
