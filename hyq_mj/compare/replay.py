@@ -247,6 +247,21 @@ def stitch(obs: Observations, wins: Windows, traj: Trajectory) -> Prediction:
     return Prediction(kind="replay", names=obs.names, values=values, spool=spool, dq=dq, command=command)
 
 
+def _one_run(recording: Recording, params: HydraulicParams | None, effects: Sequence[Effect], scene: str | None,
+             floor: NoiseFloor | None, start: np.ndarray | None
+             ) -> tuple[Observations, str, HydraulicParams, np.ndarray, np.ndarray, np.ndarray]:
+    """What a single run from the first sample needs: the observations, the scene, the parameters the engine
+    integrates, the spool history (T, 2) and its rate, and the (9,) start state (``start``, or the smoothed first
+    sample)."""
+    floor = noise_floor(recording) if floor is None else floor
+    obs = Observations.of(recording, floor)
+    scene = _scene(recording, scene)
+    nominal = _params_after(params, effects)
+    z, zd = spool_history(recording.u, nominal.valves)
+    x = _start_state(recording, obs, nominal, scene, z, zd) if start is None else np.asarray(start, float)
+    return obs, scene, nominal, z, zd, x
+
+
 def _start_state(recording: Recording, obs: Observations, nominal: HydraulicParams, scene: str,
                  z: np.ndarray, zd: np.ndarray) -> np.ndarray:
     """(9,) the smoothed state at the recording's first sample (pressures guessed where unmeasured)."""
@@ -273,12 +288,7 @@ def free_run(
         first sample.
     """
     with one_thread():
-        floor = noise_floor(recording) if floor is None else floor
-        obs = Observations.of(recording, floor)
-        scene = _scene(recording, scene)
-        nominal = _params_after(params, effects)
-        z, zd = spool_history(recording.u, nominal.valves)
-        x = _start_state(recording, obs, nominal, scene, z, zd) if start is None else np.asarray(start, float)
+        obs, scene, nominal, z, zd, x = _one_run(recording, params, effects, scene, floor, start)
         traj = simulate(make_engine(scene, 1, params, effects), x[None], z[:1], zd[:1],
                         np.asarray(recording.u, dtype=float)[None, 1:])
     return _whole(obs, traj, "free", np.asarray(recording.u, dtype=float))
@@ -343,12 +353,7 @@ def closed_loop_replay(
     model's closed loop compares with the leg's (``controller_of`` reads the controller; step k tracks the
     reference of the sample before, as ``python -m hyq_mj.run`` records it). ``start`` as ``free_run``."""
     with one_thread():
-        floor = noise_floor(recording) if floor is None else floor
-        obs = Observations.of(recording, floor)
-        scene = _scene(recording, scene)
-        nominal = _params_after(params, effects)
-        z, zd = spool_history(recording.u, nominal.valves)
-        x = _start_state(recording, obs, nominal, scene, z, zd) if start is None else np.asarray(start, float)
+        obs, scene, nominal, z, zd, x = _one_run(recording, params, effects, scene, floor, start)
         engine = make_engine(scene, 1, params, effects)
         start_rows(engine, x[None], z[:1], zd[:1])
         polarity = np.sign(lever_arms(engine.model, engine.data, engine.index))
