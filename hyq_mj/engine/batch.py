@@ -16,6 +16,7 @@ from hyq_mj.engine import layout as L
 from hyq_mj.engine.effects.base import Effect
 from hyq_mj.engine.effects.payload import PayloadMass
 from hyq_mj.engine.engine import CONTROL_TIMESTEP, Engine, row_specs
+from hyq_mj.engine.rest import moment_indices
 from hyq_mj.hydraulics.params import HydraulicParams
 
 
@@ -67,10 +68,7 @@ class BatchSimulator:
         self.effects = tuple(r.effects for r in self.engine.rows)
         self.index = self.engine.index
         self.batch = self.engine.batch
-        model = self.engine.model
-        adr, cols = model.ten_J_rowadr, model.ten_J_colind
-        self._moment_at = np.array([adr[t] + list(cols[adr[t] : adr[t] + model.ten_J_rownnz[t]]).index(dof)
-                                    for t, dof in zip(self.index.tendon, self.index.dof)])
+        self._moment_at = moment_indices(self.engine.model, self.index)
         # a derived field, copied out after every call of the batch (bound now: a field bound between calls reads
         # zero until the next call)
         self._ten_J = None if self.batch is None else self.batch.bind("ten_J")

@@ -9,6 +9,7 @@ import numpy as np
 
 from hyq_mj.leg import scenes as leg_model
 from hyq_mj.engine import layout as L
+from hyq_mj.engine.rest import lever_arms
 from hyq_mj.leg.scenes import LegIndex
 
 LIMIT = 1.0  # largest ω·h accepted: measured, the 1 kHz coupling blows up near ω·h = 1.75 under random commands
@@ -26,16 +27,15 @@ def oil_column_frequencies(model: mujoco.MjModel, data: mujoco.MjData, index: Le
     full = np.zeros((model.nv, model.nv))
     mujoco.mj_fullM(model, data, full)
     out = np.empty(2)
-    for j, (t, dof) in enumerate(zip(index.tendon, index.dof)):
+    lever = lever_arms(model, data, index)
+    for j, dof in enumerate(index.dof):
         p, o = j * L.JOINT_PARAMS, j * L.JOINT_STATE
         x = state[o + L.LENGTH] - packed[p + L.CLOSED_LENGTH]
         a1, a2 = packed[p + L.AREA_A], packed[p + L.AREA_B]
         v_a = packed[p + L.V0] + a1 * x
         v_b = packed[p + L.V0] + a2 * (packed[p + L.STROKE] - x)
         k = packed[L.BETA] * (a1 * a1 / v_a + a2 * a2 / v_b)
-        adr, nnz = model.ten_J_rowadr[t], model.ten_J_rownnz[t]
-        lever = data.ten_J[adr + list(model.ten_J_colind[adr : adr + nnz]).index(dof)]
-        out[j] = abs(lever) * math.sqrt(k / full[dof, dof])
+        out[j] = abs(lever[j]) * math.sqrt(k / full[dof, dof])
     return out
 
 

@@ -198,6 +198,9 @@ class Engine:
         self._qpos = self.data.qpos.reshape(1, -1)
         self._qvel = self.data.qvel.reshape(1, -1)
         self._warnings = self.data.warning.number.reshape(1, -1)
+        # the arguments of every kernel call of the single path: arrays the kernel reads and writes in place
+        self.kernel_args = (self.state, self.packed, self.command, self._length, self.timestep, self.n_sub,
+                            self._ctrl, self._friction, self._warnings)
 
     def _init_batch(self, base: mujoco.MjModel, nthread: int | None) -> None:
         t = self.index.tendon
@@ -332,8 +335,7 @@ class Engine:
             if self.batch is None:
                 mujoco.mj_step2(self.model, self.data)
                 mujoco.mj_step1(self.model, self.data)
-                bad = hydraulic_step(self.state, self.packed, self.command, self._length, self.timestep, self.n_sub,
-                                     self._ctrl, self._friction, self._warnings)
+                bad = hydraulic_step(*self.kernel_args)
             else:
                 self.batch.step(stage=mujoco.mjtStage.mjSTAGE_VEL)
                 self._warnings = self.batch.warning[:, :, 1]

@@ -83,14 +83,18 @@ def gravity_forces(model: mujoco.MjModel, data: mujoco.MjData, index: LegIndex) 
     return torque[index.dof] / lever_arms(model, data, index)
 
 
-def lever_arms(model: mujoco.MjModel, data: mujoco.MjData, index: LegIndex) -> np.ndarray:
-    """(2,) signed lever arms dc/dq of the cylinders about their joints, m/rad (MuJoCo's tendon Jacobian)."""
-    out = np.empty(2)
+def moment_indices(model: mujoco.MjModel, index: LegIndex) -> np.ndarray:
+    """(2,) where each cylinder's lever arm about its joint sits in MuJoCo's sparse tendon Jacobian ``ten_J``."""
+    out = np.empty(2, dtype=int)
     for j, (t, dof) in enumerate(zip(index.tendon, index.dof)):
         adr, nnz = model.ten_J_rowadr[t], model.ten_J_rownnz[t]
-        cols = list(model.ten_J_colind[adr : adr + nnz])
-        out[j] = data.ten_J[adr + cols.index(dof)]
+        out[j] = adr + list(model.ten_J_colind[adr : adr + nnz]).index(dof)
     return out
+
+
+def lever_arms(model: mujoco.MjModel, data: mujoco.MjData, index: LegIndex) -> np.ndarray:
+    """(2,) signed lever arms dc/dq of the cylinders about their joints, m/rad (MuJoCo's tendon Jacobian)."""
+    return data.ten_J[moment_indices(model, index)].copy()
 
 
 def holding_pressures(model: mujoco.MjModel, data: mujoco.MjData, index: LegIndex, params: HydraulicParams,

@@ -12,6 +12,7 @@ from hyq_mj.engine import layout as L
 from hyq_mj.engine.effects.base import Effect
 from hyq_mj.engine.engine import CONTROL_TIMESTEP, Engine
 from hyq_mj.engine.kernel import hydraulic_step
+from hyq_mj.engine.rest import moment_indices
 from hyq_mj.hydraulics.params import HydraulicParams
 
 
@@ -60,14 +61,9 @@ class Simulator:
         self.model, self.data, self.index = e.model, e.data, e.index
         self._state, self._command, self._ctrl = e.state, e.command, e._ctrl
         # the arguments of every kernel call: arrays the kernel reads and writes in place
-        self._kernel_args = (e.state, e.packed, e.command, e._length, e.timestep, e.n_sub, e._ctrl, e._friction,
-                             e._warnings)
+        self._kernel_args = e.kernel_args
         self._plain = e.n_physics == 1  # the common case takes the shortest path
-        adr, cols = self.model.ten_J_rowadr, self.model.ten_J_colind
-        self._moment_at = np.array(
-            [adr[t] + list(cols[adr[t] : adr[t] + self.model.ten_J_rownnz[t]]).index(dof)
-             for t, dof in zip(self.index.tendon, self.index.dof)]
-        )
+        self._moment_at = moment_indices(self.model, self.index)
         self.resets = 0
 
     @property
