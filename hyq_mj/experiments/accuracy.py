@@ -12,10 +12,9 @@ from hyq_mj.control.pid import PIDGains
 from hyq_mj.control.position import PositionController
 from hyq_mj.engine import rollout
 from hyq_mj.engine.simulator import CONTROL_TIMESTEP, Simulator
-from hyq_mj.leg import scenes
+from hyq_mj.experiments.gait import HOME
 
-HOME = scenes.home()  # rad: the keyframe's posture (-30°, 60°), which both scenarios start from and move around
-HOME.flags.writeable = False
+# HOME (rad): the keyframe's posture (-30°, 60°), which both scenarios start from and move around
 SINE_AMPLITUDE = math.radians(15.0)  # rad
 SINE_FREQUENCY = 0.5  # Hz
 TRACKING_GAINS = PIDGains(kp=(0.2, 0.2), ki=(2.0, 2.0), kd=(0.0, 0.0))  # 1/rad, 1/(rad·s), s/rad (× 10 V)

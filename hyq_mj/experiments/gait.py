@@ -19,6 +19,8 @@ FEMUR = _LEG.femur  # m, from the MJCF (paper §2.1: 0.3)
 TIBIA = _LEG.tibia  # m, from the MJCF (paper §2.1: 0.3)
 JOINT_RANGE = _LEG.joint_range  # rad, from the MJCF
 JOINT_RANGE.flags.writeable = False
+HOME = _LEG.home  # rad: the keyframe's posture (-30°, 60°)
+HOME.flags.writeable = False
 # Fig. 5's joint ranges as the datasheet reads them off the figure, paper convention, deg: (min, max) of hip, knee
 FIG5_RANGES_DEG = ((31.0, 99.0), (39.0, 88.0))
 

@@ -54,6 +54,7 @@ class LegIndex:
       stroke: (2,) cylinder stroke, m (span of the tendon range).
       femur: hip to knee axis, m (the tibia body's offset).
       tibia: knee axis to the foot's centre, m (the foot body's offset).
+      home: (2,) hip and knee angles of the ``home`` keyframe, rad: the leg's one home posture.
     """
 
     qpos: np.ndarray
@@ -70,6 +71,7 @@ class LegIndex:
     stroke: np.ndarray
     femur: float
     tibia: float
+    home: np.ndarray
 
     @classmethod
     def of(cls, model: mujoco.MjModel) -> "LegIndex":
@@ -100,13 +102,13 @@ class LegIndex:
             stroke=(ranges[:, 1] - ranges[:, 0]).copy(),
             femur=float(np.linalg.norm(model.body_pos[ident(mujoco.mjtObj.mjOBJ_BODY, "tibia")])),
             tibia=float(np.linalg.norm(model.body_pos[ident(mujoco.mjtObj.mjOBJ_BODY, "foot")])),
+            home=model.key_qpos[0, model.jnt_qposadr[joints]].copy(),
         )
 
 
 def home(scene: str = "fixed") -> np.ndarray:
     """(2,) the hip and knee angles of the scene's ``home`` keyframe, rad: the leg's one home posture."""
-    model, index = load(scene)
-    return model.key_qpos[0, index.qpos].copy()
+    return load(scene)[1].home.copy()
 
 
 def leg() -> LegIndex:
