@@ -95,3 +95,11 @@ def test_one_home_posture_the_keyframe():
     from hyq_mj import Simulator
 
     np.testing.assert_array_equal(Simulator().q, HOME)  # a reset without q starts there
+
+
+def test_a_model_without_the_home_keyframe_is_a_clear_error():
+    spec = mujoco.MjSpec.from_file(str(model.scene_path("fixed")))
+    for key in list(spec.keys):
+        spec.delete(key)
+    with pytest.raises(ValueError, match="the model has no keyframe"):
+        model.LegIndex.of(spec.compile())

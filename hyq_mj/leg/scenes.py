@@ -84,6 +84,8 @@ class LegIndex:
             return i
 
         joints = [ident(mujoco.mjtObj.mjOBJ_JOINT, n) for n in JOINTS]
+        if model.nkey < 1:
+            raise ValueError("the model has no keyframe: the scenes' first keyframe, 'home', is the leg's home posture")
         tendons = np.array([ident(mujoco.mjtObj.mjOBJ_TENDON, n) for n in CYLINDERS])
         slider = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "slider")
         ranges = model.tendon_range[tendons]
