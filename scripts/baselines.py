@@ -1,7 +1,8 @@
 """Side by side (issue 11): the nominal model, the diagnosis's named physics, every candidate fitted at once, and a
 learned actuator network, judged by their open-loop angle error at fixed horizons.
 
-For each hidden-truth scenario (a knee-free hip leak, a knee friction; each with the benchmark's stiff LuGre
+For each hidden-truth scenario (a hip cross-piston leak, a knee friction, a turbulent leak from the knee's chamber
+A to tank; each with the benchmark's stiff LuGre
 bristles on both joints, simulated at 0.1 ms with sensor noise and encoder quantisation, as ``hyq_mj.blind`` makes
 its cases) the script synthesises:
 
@@ -16,7 +17,9 @@ its cases) the script synthesises:
 Every model starts from the state the test recording measures at each start sample (``hyq_mj.baselines.compare``)
 and runs the recorded valve commands open loop; the table gives the mean RMS angle error (rad) over the starts.
 
-    python scripts/baselines.py [--scenarios leak,friction] [--train 16] [--test 6] [--spacing 0.2] ...
+    python scripts/baselines.py [--scenarios leak,friction,turbulent] [--train 24] [--test 6] [--spacing 0.1] ...
+
+A run of about a minute: ``--scenarios leak --train 8 --test 3 --spacing 0.5 --every-evaluations 3``.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ import numpy as np
 
 from hyq_mj.baselines import compare as C
 from hyq_mj.baselines.actuator_net import NetOptions
-from hyq_mj.blind.cases import STIFF_BRISTLES
+from hyq_mj.blind.cases import REFERENCE_DROP, STIFF_BRISTLES
 from hyq_mj.blind.synth import GAIN, POLARITY, Synthesis, reference, synthesise
 from hyq_mj.engine import effects as fx
 from hyq_mj.engine.effects.sensors import SensorNoise
@@ -42,6 +45,10 @@ BRISTLES = fx.LuGre(sigma0=(STIFF_BRISTLES, STIFF_BRISTLES), sigma1=(0.0, 0.0))
 SCENARIOS = {
     "leak": (fx.InternalLeakage(conductance=(2e-13, 0.0)),),
     "friction": (fx.Friction(coulomb=(0.0, 80.0), static=(0.0, 120.0)),),
+    # a leak from the knee's chamber A to tank with a turbulent (square-root) law, as the benchmark hides
+    # external_leakage: 3e-13 m³/(s·Pa) at its 10 MPa reference drop
+    "turbulent": (fx.TurbulentLeakage(coefficient=((0.0, 0.0), (3e-13 * REFERENCE_DROP / np.sqrt(2 * REFERENCE_DROP),
+                                                                 0.0))),),
 }
 PAYLOAD = fx.PayloadMass(mass=2.0)
 SUPPLY = fx.SupplyDroop(pump_flow=0.5)
@@ -88,13 +95,14 @@ def synthesise_reference(ref: np.ndarray, effects: tuple, seed: int) -> Recordin
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenarios", default="leak,friction", help=f"comma-separated, of {', '.join(SCENARIOS)}")
-    parser.add_argument("--train", type=float, default=16.0, help="training recording, s")
+    parser.add_argument("--scenarios", default="leak,friction,turbulent",
+                        help=f"comma-separated, of {', '.join(SCENARIOS)}")
+    parser.add_argument("--train", type=float, default=24.0, help="training recording, s")
     parser.add_argument("--segment", type=float, default=2.0, help="chirp and step segments of the recordings, s")
     parser.add_argument("--test", type=float, default=6.0, help="each test recording, s")
-    parser.add_argument("--spacing", type=float, default=0.2, help="between the start samples, s")
+    parser.add_argument("--spacing", type=float, default=0.1, help="between the start samples, s")
     parser.add_argument("--fractions", default="0.1,1.0", help="of the training recording, comma-separated")
-    parser.add_argument("--every-evaluations", type=int, default=8, help="the every-candidate fit's rollouts")
+    parser.add_argument("--every-evaluations", type=int, default=12, help="the every-candidate fit's rollouts")
     parser.add_argument("--net-samples", type=int, default=20000, help="the network's training samples at most")
     parser.add_argument("--net-iterations", type=int, default=100, help="the network's training epochs at most")
     args = parser.parse_args()

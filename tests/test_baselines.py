@@ -90,3 +90,18 @@ def test_a_known_condition_merges_into_the_effects():
     merged = C.with_condition((fx.PayloadMass(mass=0.1),), (fx.PayloadMass(mass=2.0),))
     assert len(merged) == 1 and merged[0].mass == pytest.approx(2.1)
     assert C.with_condition((), (fx.SupplyDroop(pump_flow=0.5),)) == (fx.SupplyDroop(pump_flow=0.5),)
+
+
+def test_the_recorded_forces_applied_in_mujoco_reproduce_the_recorded_angles(recording):
+    # the path the network drives, without the network: what it would give with a perfect force prediction
+    starts = np.array([100, 600, 1200])
+    steps = 500
+    x, _, _ = C.measured_states(recording, starts)
+    forces = an.cylinder_forces(recording)
+    q = an.apply_forces(x[:, 0:2], x[:, 2:4], np.stack([forces[s : s + steps] for s in starts]))
+    measured = np.stack([recording.q[s + 1 : s + 1 + steps] for s in starts])
+    rms = np.sqrt(np.mean((q - measured) ** 2, axis=(1, 2)))
+    held = an.apply_forces(x[:, 0:2], x[:, 2:4], np.repeat(forces[starts][:, None], steps, axis=1))
+    held_rms = np.sqrt(np.mean((held - measured) ** 2, axis=(1, 2)))
+    assert np.all(rms < 0.03), rms  # an open loop under forces integrates their noise: a few hundredths of a rad
+    assert np.all(rms < 0.2 * held_rms), (rms, held_rms)

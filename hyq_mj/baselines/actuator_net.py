@@ -25,7 +25,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import time
-from typing import Sequence
+from typing import Callable, Sequence
 
 import mujoco
 import numpy as np
@@ -215,7 +215,8 @@ def train(recordings: Sequence[Recording], *, options: NetOptions = NetOptions()
         warnings.simplefilter("ignore", ConvergenceWarning)
         mlp.fit((x - mean) / std, (y - fmean) / fstd)
     net = ActuatorNet(options=options, mean=mean, std=std, force_mean=fmean, force_std=fstd,
-                      weights=tuple(np.array(w) for w in mlp.coefs_), biases=tuple(np.array(b) for b in mlp.intercepts_),
+                      weights=tuple(np.array(w) for w in mlp.coefs_),
+                      biases=tuple(np.array(b) for b in mlp.intercepts_),
                       samples=int(x.shape[0]), train_rmse=np.zeros(2), elapsed_s=0.0)
     rmse = np.sqrt(np.mean((net.predict(x) - y) ** 2, axis=0))
     return dataclasses.replace(net, train_rmse=rmse, elapsed_s=time.perf_counter() - t0)
@@ -254,6 +255,42 @@ def simulate(net: ActuatorNet, q0: np.ndarray, dq0: np.ndarray, past: np.ndarray
     if not (np.all(np.isfinite(commands)) and np.all(np.isfinite(past)) and np.all(np.isfinite(q0))
             and np.all(np.isfinite(dq0))):
         raise ValueError("q0, dq0, past and commands must be finite")
+    buffer = past.copy()
+    u = np.clip(commands, -1.0, 1.0)
+
+    def shift(n: int, state: np.ndarray) -> None:
+        buffer[:, :-1] = buffer[:, 1:]
+        buffer[:, -1, :2] = u[:, n]
+        buffer[:, -1, 2:] = state
+
+    return _rollout(q0, dq0, commands.shape[1], lambda n: net.force_at(buffer), shift, effects=effects,
+                    params=params, scene=scene)
+
+
+def apply_forces(q0: np.ndarray, dq0: np.ndarray, forces: np.ndarray, *, effects: Sequence[Effect] = (),
+                 params: HydraulicParams | None = None, scene: str = "fixed") -> np.ndarray:
+    """(K, H, 2) the angles (rad) of K open-loop runs of the network's MuJoCo model under given cylinder forces
+    (K, H, 2), N: ``forces[:, n]`` acts over step n, from sample s + n to s + n + 1 after the start sample s (from
+    a recording, ``cylinder_forces(recording)[s + n]``). It is the path ``simulate`` drives, without the network:
+    the recorded forces applied from a recorded start reproduce the recorded angles, which checks that path.
+    ``q0``, ``dq0``: (K, 2) rad, rad/s; ``effects``, ``params``, ``scene`` as for ``simulate``."""
+    q0, dq0 = np.atleast_2d(np.asarray(q0, float)), np.atleast_2d(np.asarray(dq0, float))
+    forces = np.asarray(forces, dtype=float)
+    if forces.ndim != 3 or forces.shape[0] != q0.shape[0] or forces.shape[2] != 2 or q0.shape != dq0.shape:
+        raise ValueError(f"forces must have shape (K, H, 2) with q0 and dq0 (K, 2), got {forces.shape}, {q0.shape} "
+                         f"and {dq0.shape}")
+    if not np.all(np.isfinite(forces)):
+        raise ValueError("forces must be finite")
+    return _rollout(q0, dq0, forces.shape[1], lambda n: forces[:, n], lambda n, state: None, effects=effects,
+                    params=params, scene=scene)
+
+
+def _rollout(q0: np.ndarray, dq0: np.ndarray, steps: int, force_of: Callable[[int], np.ndarray],
+             after: Callable[[int, np.ndarray], None], *, effects: Sequence[Effect], params: HydraulicParams | None,
+             scene: str) -> np.ndarray:
+    """K rows of the rigid-body model stepped ``steps`` times: before step n the cylinder forces are
+    ``force_of(n)`` (K, 2) N; after it ``after(n, state)`` sees the rows' (K, 4) angles and velocities."""
+    k = q0.shape[0]
     params = params or HydraulicParams()
     payload = tuple(e for e in effects if isinstance(e, PayloadMass))
     engine = Engine(scene, 1, params=params, effects=payload)  # the model with the nominal rows' MuJoCo fields
@@ -270,18 +307,14 @@ def simulate(net: ActuatorNet, q0: np.ndarray, dq0: np.ndarray, past: np.ndarray
         mujoco.mj_forward(m, d)
         models.append(m)
         datas.append(d)
-    buffer = past.copy()
-    steps = commands.shape[1]
     out = np.full((k, steps, 2), np.nan)
     alive = np.ones(k, dtype=bool)
+    state = np.concatenate([q0, dq0], axis=1)
     tendon, actuator = index.tendon, index.actuator
-    u = np.clip(commands, -1.0, 1.0)
     for n in range(steps):
-        force = net.force_at(buffer)
-        state = np.empty((k, 4))
+        force = force_of(n)
         for i in range(k):
             if not alive[i]:
-                state[i] = buffer[i, -1, 2:]
                 continue
             m, d = models[i], datas[i]
             speed = d.ten_velocity[tendon]
@@ -293,14 +326,11 @@ def simulate(net: ActuatorNet, q0: np.ndarray, dq0: np.ndarray, past: np.ndarray
             mujoco.mj_step(m, d)
             qn, dqn = d.qpos[index.qpos], d.qvel[index.dof]
             if d.warning[bad_qacc].number > 0 or not (np.all(np.isfinite(qn)) and np.all(np.isfinite(dqn))):
-                alive[i] = False
-                state[i] = buffer[i, -1, 2:]
+                alive[i] = False  # the row keeps its last good state in the history, NaN angles from here
                 continue
             state[i, :2], state[i, 2:] = qn, dqn
             out[i, n] = qn
-        buffer[:, :-1] = buffer[:, 1:]
-        buffer[:, -1, :2] = u[:, n]
-        buffer[:, -1, 2:] = state
+        after(n, state)
     return out
 
 

@@ -249,7 +249,7 @@ def horizon_errors(recording: Recording, model: Model, *, condition: Sequence[Ef
       options: the start samples and horizons.
     """
     depth = model.net.options.depth if isinstance(model, NetworkModel) else 1
-    # one set of starts for every model: the deepest history any model of the comparison would ask for
+    # one set of starts for every model: the deeper of this model's history and the default network's
     starts = start_samples(recording, options, depth=max(depth, NetOptions().depth))
     steps = int(round(max(options.horizons) / DT))
     if isinstance(model, NetworkModel):
@@ -294,6 +294,10 @@ def every_candidate(recording: Recording, *, name: str = "every candidate", max_
     result = fit(Windowset.of(base, k), cands, max_evaluations=max_evaluations)
     note = (f"{sum(len(c.keys) for c in cands)} parameters of {len(cands)} candidates on {k.size} windows, "
             f"{result.evaluations} evaluations")
+    try:
+        make_engine(base.scene, 1, None, result.effects)
+    except ValueError as refused:  # the fit can end on a parameter set the engine does not accept
+        note += f"; the engine refuses the fitted model: {refused}"
     return PhysicsModel(name=name, effects=tuple(result.effects), note=note, elapsed_s=time.perf_counter() - t0)
 
 
