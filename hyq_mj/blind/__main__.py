@@ -1,4 +1,5 @@
-"""``python -m hyq_mj.blind [--cases N] [--seed S] [--out DIR] [--duration T] [--scheduler ADDRESS] [--workers N]``:
+"""``python -m hyq_mj.blind [--cases N] [--seed S] [--kinds K,...] [--out DIR] [--duration T] [--scheduler ADDRESS]
+[--workers N]``:
 the blind benchmark.
 
 The cases run one after the other in this process by default; with ``--scheduler`` (a running Dask cluster) or
@@ -29,6 +30,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cases", type=int, default=10, help="number of cases (default 10)")
     p.add_argument("--seed", type=int, default=1000, help="first case's seed (default 1000: the reported range)")
     p.add_argument("--duration", type=float, default=4.0, help="seconds per recording (default 4)")
+    p.add_argument("--kinds", default="one,two,none,outside",
+                   help="the kinds of case to draw, comma-separated (default all: one,two,none,outside)")
     p.add_argument("--out", help="a new (or empty) folder for the recordings and results.json")
     p.add_argument("--fast", action="store_true",
                    help="fewer fits per diagnosis (two candidates in full, one refit, one pair): for CI")
@@ -39,6 +42,12 @@ def main(argv: list[str] | None = None) -> int:
     prog = "python -m hyq_mj.blind"
     if args.cases < 1 or args.seed < 0 or not (1.0 <= args.duration <= 120.0):
         sys.stderr.write(f"{prog}: error: --cases must be >= 1, --seed >= 0 and --duration within 1...120 s\n")
+        return 2
+    from hyq_mj.blind.cases import KINDS
+
+    kinds = tuple(k.strip() for k in args.kinds.split(",") if k.strip())
+    if not kinds or any(k not in KINDS for k in kinds):
+        sys.stderr.write(f"{prog}: error: --kinds must be some of {','.join(KINDS)}, got {args.kinds!r}\n")
         return 2
     out = pathlib.Path(args.out) if args.out else None
     if out is not None:
@@ -60,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"{prog}: error: {error}\n")
         return 2
     seeds = list(range(args.seed, args.seed + args.cases))
-    jobs = [_Job(seed=s, duration=args.duration, fast=args.fast) for s in seeds]
+    jobs = [_Job(seed=s, duration=args.duration, fast=args.fast, kinds=kinds) for s in seeds]
     found: dict[int, object] = {}
     t0 = time.perf_counter()
 
@@ -103,6 +112,7 @@ class _Job:
     seed: int
     duration: float
     fast: bool
+    kinds: tuple[str, ...] = ("one", "two", "none", "outside")
 
 
 def _one_case(job: _Job) -> tuple:
@@ -113,7 +123,7 @@ def _one_case(job: _Job) -> tuple:
     from hyq_mj.diagnose.run import Options, diagnose
 
     options = Options(fit_top=2, refine_top=1, pair_top=1) if job.fast else Options()
-    c = case(job.seed, duration=job.duration)
+    c = case(job.seed, duration=job.duration, kinds=job.kinds)
     recording = synthesise(c.synthesis)
     return judge(c, diagnose(recording, options=options)), c.kind, c.synthesis.excitation, recording
 

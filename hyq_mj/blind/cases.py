@@ -1,6 +1,7 @@
 """The blind benchmark's cases: a hidden truth per case, drawn from a seed.
 
-A case hides one effect, two, none, or one the library lacks (a valve dead time), at a random magnitude from barely
+A case hides one effect, two, none, or one the library lacks (a play in the valve: hysteresis; a valve dead time
+was the first choice, but seen from the recorded commands and readings it is a sensor delay), at a random magnitude from barely
 detectable to large (log-uniform over the ranges below), under one lab excitation, at the finer step and, where
 the physics allows, in another functional form than the candidate's: LuGre friction with changed levels behind
 ``friction``, a turbulent leak behind ``external_leakage``, air that dissolves above a saturation pressure behind
@@ -34,7 +35,7 @@ class Truth:
     """A hidden effect.
 
     Attributes:
-      name: the candidate that should name it (or ``"dead_time"`` outside the library).
+      name: the candidate that should name it (or ``"valve_hysteresis"`` outside the library).
       joint: ``"hip"``/``"knee"`` or None; chamber: ``"A"``/``"B"`` or None.
       value: its magnitude in the candidate's main parameter (for a hidden shape, the value of the candidate's law
         that stands for it).
@@ -105,26 +106,31 @@ def truth(name: str, rng: np.random.Generator) -> Truth:
     raise ValueError(f"no hidden form for {name!r}")
 
 
-def case(seed: int, *, duration: float = 4.0) -> Case:
-    """The case of ``seed`` (the same seed, the same case)."""
+def case(seed: int, *, duration: float = 4.0, kinds: tuple[str, ...] = KINDS) -> Case:
+    """The case of ``seed`` (the same seed and ``kinds``, the same case), of one of ``kinds`` (drawn with the
+    ``WEIGHTS`` of those kinds; a calibration run asks for ``("none",)``)."""
+    unknown = [k for k in kinds if k not in KINDS]
+    if unknown or not kinds:
+        raise ValueError(f"kinds must be some of {', '.join(KINDS)}, got {', '.join(kinds) or 'none'}")
     rng = np.random.default_rng(seed)
-    kind = str(rng.choice(KINDS, p=WEIGHTS))
+    weights = np.array([w for k, w in zip(KINDS, WEIGHTS) if k in kinds])
+    kind = str(rng.choice([k for k in KINDS if k in kinds], p=weights / weights.sum()))
     names = list(RANGES)
     truths: tuple[Truth, ...] = ()
-    dead = 0.0
+    play = 0.0
     if kind == "one":
         truths = (truth(str(rng.choice(names)), rng),)
     elif kind == "two":
         a, b = rng.choice(names, size=2, replace=False)
         truths = (truth(str(a), rng), truth(str(b), rng))
     elif kind == "outside":
-        dead = float(rng.uniform(0.010, 0.020))
-        truths = (Truth("dead_time", None, None, dead, (), False),)
+        play = float(np.exp(rng.uniform(np.log(0.03), np.log(0.1))))
+        truths = (Truth("valve_hysteresis", None, None, play, (), False),)
     bristles = (fx.LuGre(sigma0=(STIFF_BRISTLES, STIFF_BRISTLES), sigma1=(0.0, 0.0)),)
     records = _merged([r for t in truths for r in t.records]) + bristles
     excitation = str(rng.choice(EXCITATIONS + ("mix",)))
     return Case(seed=seed, kind=kind, truths=truths,
-                synthesis=Synthesis(excitation=excitation, duration=duration, effects=records, dead_time=dead,
+                synthesis=Synthesis(excitation=excitation, duration=duration, effects=records, hysteresis=play,
                                     seed=seed))
 
 

@@ -16,7 +16,7 @@ class Outcome:
 
     Attributes:
       seed, kind: the case.
-      truth: the hidden labels (``dead_time`` outside the library, empty for ``none``).
+      truth: the hidden labels (``valve_hysteresis`` outside the library, empty for ``none``).
       verdict: the diagnosis' verdict.
       found: the labels it named (empty unless ``found``).
       ranking: the fitted candidates' labels, best first.
@@ -26,6 +26,9 @@ class Outcome:
       errors: relative errors of the fitted magnitudes where the truth has the candidate's law, by label.
       nrmse_before, nrmse_after: mean held-out NRMSE over the channels.
       elapsed_s: diagnosis wall time.
+      scores: every judged model (single fits and pairs) by label: held-out ``score``, ``gain``, ``left`` (the
+        fraction of the nominal residual it leaves), ``floor`` (its mean squared residual in noise-floor units) and,
+        for single candidates, ``screen``: what the thresholds are calibrated from.
     """
 
     seed: int
@@ -41,6 +44,7 @@ class Outcome:
     nrmse_before: float
     nrmse_after: float
     elapsed_s: float
+    scores: dict[str, dict[str, float]] = dataclasses.field(default_factory=dict)
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -67,10 +71,16 @@ def judge(case: Case, d: Diagnosis) -> Outcome:
             value = float(d.selected.fit.values[i][0])
             errors[t.label] = abs(value - t.value) / abs(t.value)
     before, after = d.nrmse(0), d.nrmse(1)
+    scores: dict[str, dict[str, float]] = {}
+    for s in list(d.ranking) + list(d.pairs):
+        scores[s.fit.label] = dict(score=s.score, gain=s.gain, left=s.after / s.before if s.before > 0 else 1.0,
+                                   floor=s.after / s.n, before=s.before / s.n)
+    for t in d.tried:
+        scores.setdefault(t.candidate.label, {})["screen"] = t.screen
     return Outcome(seed=case.seed, kind=case.kind, truth=labels, verdict=d.verdict, found=found, ranking=ranking,
                    top1=top1, top3=top3, both=both, errors=errors,
                    nrmse_before=float(np.mean(list(before.values()))), nrmse_after=float(np.mean(list(after.values()))),
-                   elapsed_s=d.elapsed_s)
+                   elapsed_s=d.elapsed_s, scores=scores)
 
 
 def table(outcomes: list[Outcome]) -> str:

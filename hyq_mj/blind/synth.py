@@ -30,7 +30,11 @@ class Synthesis:
       excitation: one of ``EXCITATIONS``, or ``"mix"`` (hold, steps, chirp and walk in turn).
       duration: s.
       effects: the hidden physics (any records, also ones the library's candidates lack).
-      dead_time: a valve dead time, s (the commands reach the valve this much later): physics outside the library.
+      dead_time: a valve dead time, s (the commands reach the valve this much later). Seen from the recorded
+        commands and readings it is the same as a sensor delay (both delay the response to the commands).
+      hysteresis: the width of a play (backlash) between the command and the valve's spool, in normalised command
+        units (a proportional valve's hysteresis, 0.03-0.1 of full scale on a worn one): physics outside the
+        library.
       pressure_std: pressure-sensor noise std, Pa.
       counts: encoder counts per revolution (0: no quantisation).
       seed: the noise seed and the excitation's phase.
@@ -42,6 +46,7 @@ class Synthesis:
     duration: float = 4.0
     effects: tuple[Effect, ...] = ()
     dead_time: float = 0.0
+    hysteresis: float = 0.0
     pressure_std: float = 2e4
     counts: float = 80000.0
     seed: int = 0
@@ -98,11 +103,15 @@ def synthesise(spec: Synthesis) -> Recording:
     noise = SensorNoise(pressure_std=spec.pressure_std, counts=spec.counts, seed=spec.seed)
     engine = Engine("fixed", 1, effects=tuple(spec.effects) + (noise,), **kwargs)
     issued = np.zeros((n, 2))  # what the controller commanded (the recording's u)
+    played = np.zeros(2)  # the output of the valve's play
+    half = 0.5 * spec.hysteresis
 
     def policy(k: int, measured) -> np.ndarray:
         u = np.clip(POLARITY * GAIN * (ref[k] - measured.q[0, -1]), -1.0, 1.0)
         issued[k] = u
-        return issued[k - delay] if k >= delay else np.zeros(2)
+        reach = issued[k - delay] if k >= delay else np.zeros(2)
+        played[:] = np.clip(played, reach - half, reach + half)
+        return played.copy()
 
     traj = closed_loop(policy, n, engine=engine, initial=InitialState(q=ref[0]), history=2)
     seen = sensed(traj, engine)

@@ -2,7 +2,12 @@
 
 The replay's windows are re-started from their estimated start states and predicted with the candidate's
 parameters; the residual vector runs over the training windows' evaluated samples and every observed channel,
-each divided by the channel's noise floor. ``scipy.optimize.least_squares`` (trust-region reflective, inside the
+each divided by the channel's noise floor. Each window is given its own error variance (a window in which the
+model's error grows large, at a joint limit or in a stick-slip episode, would otherwise outweigh all the others):
+the cost is ``L = sum_w n_w log(1 + S_w / n_w)`` over the windows' sums of squares ``S_w`` of ``n_w`` scalars
+(``window_cost``), the profile likelihood with one unknown variance per window above the noise floor; it is a sum
+of squares of K per-window residuals ``sqrt(L_w)``, whose Jacobian follows from the samples' by the chain rule.
+``scipy.optimize.least_squares`` (trust-region reflective, inside the
 parameters' bounds, scaled by their typical magnitudes) minimises it. Its Jacobian is a forward finite difference
 whose P columns are extra rows of the same engine batch as the residual: one batched rollout of (P + 1) x K rows
 per evaluation. Each parameter's std is the Gauss-Newton covariance ``s² (JᵀJ)⁻¹``, with ``s²`` the residual
@@ -86,6 +91,18 @@ class Windowset:
     def __len__(self) -> int:
         return int(self.index.size)
 
+    @property
+    def counts(self) -> np.ndarray:
+        """(K,) the evaluated scalars of each window (at least 1)."""
+        return np.maximum(np.isfinite(self.observed).sum(axis=(1, 2)), 1)
+
+    def subset(self, rows: Sequence[int]) -> "Windowset":
+        """The windows at positions ``rows`` of this set (their start states kept)."""
+        rows = np.asarray(rows, dtype=int)
+        return dataclasses.replace(self, index=self.index[rows], observed=self.observed[rows], x=self.x[rows],
+                                   spool=self.spool[rows], spool_velocity=self.spool_velocity[rows],
+                                   commands=self.commands[rows])
+
     def predict(self, rows: Sequence[tuple[Effect, ...]]) -> np.ndarray:
         """(R, K, n, C) the channels predicted for every window under each of the R models ``rows``."""
         k = len(self)
@@ -139,7 +156,8 @@ class Fit:
       values: their parameters, one (P_i,) array each, SI units.
       std: their standard deviations, same shapes (NaN where not identifiable).
       effects: the effect records of the fit (``candidates.model``).
-      cost: the mean squared noise-weighted residual on the training windows, before (null) and after.
+      cost: the mean squared noise-weighted residual on the training windows, at the start (the null value unless
+        ``start``) and after.
       evaluations: batched rollouts run.
       elapsed_s: wall time, s.
       status: ``least_squares``'s message.
@@ -159,6 +177,18 @@ class Fit:
         return " + ".join(c.label for c in self.candidates)
 
 
+def window_cost(r2: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """(..., K) the per-window cost ``n_w log(1 + S_w / n_w)`` of squared noise-weighted residuals ``r2``
+    (..., K, n, C) with ``counts`` (K,) evaluated scalars per window."""
+    return counts * np.log1p(r2.sum(axis=(-2, -1)) / counts)
+
+
+def equivalent(cost: np.ndarray | float, n: int) -> float:
+    """The sum of squares (noise-floor units) whose per-scalar mean has the geometric-mean excess of ``cost``:
+    ``n (exp(cost / n) - 1)``, equal to the plain sum when every window errs alike."""
+    return float(n * np.expm1(float(np.sum(cost)) / n))
+
+
 def _effective_samples(r: np.ndarray) -> float:
     """The number of independent samples in the residuals ``r`` (K, n, C), from their lag-one autocorrelation."""
     a, b = r[:, 1:], r[:, :-1]
@@ -168,7 +198,8 @@ def _effective_samples(r: np.ndarray) -> float:
 
 
 def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.ndarray] | None = None,
-        fixed: Sequence[tuple[Candidate, np.ndarray]] = (), max_evaluations: int = MAX_EVALUATIONS) -> Fit:
+        fixed: Sequence[tuple[Candidate, np.ndarray]] = (), max_evaluations: int = MAX_EVALUATIONS,
+        x_scale: float | None = None) -> Fit:
     """Fit the candidates ``cands`` together on ``windows`` (see the module's docstring).
 
     Args:
@@ -177,6 +208,8 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
       start: initial values per candidate (default each one's null value nudged into its bounds).
       fixed: candidates held at given values (an effect already selected).
       max_evaluations: the most batched rollouts.
+      x_scale: the trust region's scale in typical magnitudes (default 1 from the null value, 0.2 from a given
+        ``start``: a refit moves little).
     """
     t0 = time.perf_counter()
     cands = tuple(cands)
@@ -219,6 +252,19 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
         cache[key] = (res[0], jac)
         return cache[key]
 
+    k, counts = len(windows), windows.counts
+    m_w = windows.observed[0].size
+
+    def robust(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(K,) per-window residuals sqrt(L_w) and their (K, P) Jacobian."""
+        res, jac = evaluate(v)
+        r = res.reshape(k, m_w)
+        sw = np.sum(r * r, axis=1)
+        g = np.sqrt(counts * np.log1p(sw / counts))
+        dsw = 2.0 * np.einsum("km,kmp->kp", r, jac.reshape(k, m_w, -1))
+        dl = dsw / (1.0 + sw / counts)[:, None]
+        return g, dl / (2.0 * np.maximum(g, 1e-12))[:, None]
+
     null = np.concatenate([c.null for c in cands])
     before = evaluate(null if start is None else x0)[0]
     # least_squares works on z = (x - null) / scale: its strict-feasibility nudge (1e-10 in the variables' own units)
@@ -229,18 +275,22 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
     # magnitude inside
     z0 = np.where(z0 - zlo < 0.5, np.minimum(zlo + 1.0, 0.5 * (zlo + zhi)), z0)
     z0 = np.where(zhi - z0 < 0.5, np.maximum(zhi - 1.0, 0.5 * (zlo + zhi)), z0)
-    result = least_squares(lambda z: evaluate(null + z * scale)[0],
-                           z0, jac=lambda z: evaluate(null + z * scale)[1] * scale, bounds=(zlo, zhi),
-                           x_scale=1.0 if start is None else 0.2, method="trf", max_nfev=max_evaluations)
+    result = least_squares(lambda z: robust(null + z * scale)[0],
+                           z0, jac=lambda z: robust(null + z * scale)[1] * scale, bounds=(zlo, zhi),
+                           x_scale=x_scale if x_scale is not None else (1.0 if start is None else 0.2),
+                           method="trf", max_nfev=max_evaluations)
     best = np.clip(null + result.x * scale, lower, upper)
-    if start is not None and np.mean(evaluate(x0)[0] ** 2) < np.mean(evaluate(best)[0] ** 2):
+    if start is not None and np.sum(robust(x0)[0] ** 2) < np.sum(robust(best)[0] ** 2):
         best = x0  # the start was better than where the budget of evaluations ended
     res, jac = evaluate(best)
-    r3 = res.reshape(len(windows), -1, windows.observed.shape[-1])
+    r3 = res.reshape(k, -1, windows.observed.shape[-1])
+    # the Gauss-Newton covariance with each window weighted by its own variance (1 + S_w / n_w, noise units)
+    weight = np.repeat(1.0 / np.sqrt(1.0 + np.sum(r3 ** 2, axis=(1, 2)) / counts), m_w)
     m_eff = max(_effective_samples(r3) - best.size, 1.0)
-    s2 = float(res @ res) / m_eff
+    wres, wjac = res * weight, jac * weight[:, None]
+    s2 = float(wres @ wres) / m_eff
     try:
-        cov = np.linalg.pinv(jac.T @ jac) * s2
+        cov = np.linalg.pinv(wjac.T @ wjac) * s2
         std = np.sqrt(np.maximum(np.diag(cov), 0.0))
     except np.linalg.LinAlgError:
         std = np.full(best.size, np.nan)

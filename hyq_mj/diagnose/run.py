@@ -14,12 +14,12 @@ from hyq_mj.diagnose.fit import STEP, Fit, Windowset, fit
 from hyq_mj.diagnose.select import Score, Thresholds, explains, ranked, score, significant, verdict
 from hyq_mj.recordings.base import Recording
 
-FIT_TOP = 4  # candidates fitted in full after the screen
+FIT_TOP = 6  # candidates fitted in full after the screen
 PAIR_TOP = 2  # second effects tried by forward selection
 MAX_TRAIN = 10  # training windows (evenly spread over the recording's even windows)
 MAX_HELD = 12  # held-out windows (the odd ones, likewise)
 MAX_SCREEN = 6  # training windows the screen runs on
-PROBES = (1.0, 10.0)  # typical scales at which the screen probes each parameter
+PROBES = (0.3, 1.0, 2.0, 3.0, 5.0, 10.0, 30.0)  # typical scales at which the screen probes each parameter (both sides)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,7 +43,7 @@ class Options:
     max_train: int = MAX_TRAIN
     max_held: int = MAX_HELD
     evaluations: int = 8
-    refine_top: int = 2
+    refine_top: int = 3
     refit_evaluations: int = 6
     thresholds: Thresholds = Thresholds()
 
@@ -72,6 +72,7 @@ class Diagnosis:
       verdict: ``"found"``, ``"none"`` or ``"unexplained"``.
       predicted: (2, K, n, C) the held-out windows predicted by the nominal and the final model.
       elapsed_s: wall time, s.
+      pairs: the pairs forward selection judged, in the order tried.
     """
 
     recording: Recording
@@ -84,6 +85,7 @@ class Diagnosis:
     verdict: str
     predicted: np.ndarray
     elapsed_s: float
+    pairs: tuple[Score, ...] = ()
 
     @property
     def angles_only(self) -> bool:
@@ -110,38 +112,93 @@ def _spread(index: np.ndarray, most: int) -> np.ndarray:
     return index[np.unique(np.round(np.linspace(0, index.size - 1, most)).astype(int))]
 
 
-def screen(train: Windowset, cands: Sequence[Candidate]) -> np.ndarray:
-    """(len(cands),) the fraction of the training residual each candidate removes at its best of: one bounded
-    Gauss-Newton step from the null value (from a finite difference of ``STEP`` scales), and probes at ``PROBES``
-    typical scales from the null value, parameter by parameter (a large effect is far outside the linear range).
-    Every candidate's rows are rows of one batch."""
+@dataclasses.dataclass(frozen=True)
+class Screened:
+    """The linearised screen of the candidates: per candidate, the fraction of the training residual its best
+    trial removed (``gains``, (len(cands),), windows weighted by their own variance as in ``fit``) and that trial's parameters (``starts``, one (P_i,) array each), from
+    which its fit starts."""
+
+    gains: np.ndarray
+    starts: tuple[np.ndarray, ...]
+
+
+def _probe(c: Candidate, m: int, size: float) -> float | None:
+    """The value of parameter ``m`` of ``c`` at ``size`` typical scales from its null value (negative: below it),
+    inside its bounds; None when the bound leaves no room on that side."""
+    v = c.null[m] + size * c.scale[m]
+    v = min(max(v, c.lower[m]), c.upper[m])
+    return None if v == c.null[m] else float(v)
+
+
+def _applies(effects: Sequence) -> bool:
+    """Whether the nominal parameters take the records ``effects`` (a probe below the nominal friction, say, is
+    refused by the friction law's own validation)."""
+    from hyq_mj.engine.effects.base import EffectError
+    from hyq_mj.hydraulics.params import HydraulicParams
+
+    params = HydraulicParams()
+    try:
+        for e in effects:
+            params = e.apply(params)
+    except (EffectError, ValueError):
+        return False
+    return True
+
+
+def screen(train: Windowset, cands: Sequence[Candidate], *,
+           given: Sequence[tuple[Candidate, np.ndarray]] = ()) -> Screened:
+    """Screen ``cands`` on ``train``: for each, the best of one bounded Gauss-Newton step from the null value (from
+    a finite difference of ``STEP`` scales) and probes at ``PROBES`` typical scales on both sides of the null
+    value, parameter by parameter (a large effect is far outside the linear range, and a bulk modulus, a pump or a
+    spool can fall as well as rise). With ``given`` (candidates already selected, at their values) every row
+    carries them too: the screen of a second effect. Every candidate's rows are rows of one batch."""
     from hyq_mj.diagnose.candidates import model
 
-    rows, owner = [()], []
+    given = list(given)
+    rows, owner = [model(given)], []
     for i, c in enumerate(cands):
         for m in range(len(c.keys)):
-            for size in (STEP,) + PROBES:
+            for size in (STEP,) + tuple(s * sign for s in PROBES for sign in (1.0, -1.0)):
+                value = _probe(c, m, size)
+                if value is None and size == STEP:
+                    value = _probe(c, m, -STEP)
+                if value is None:
+                    continue
                 v = c.null.copy()
-                h = size * c.scale[m]
-                v[m] = min(v[m] + h, c.upper[m]) if v[m] + h <= c.upper[m] or v[m] - h < c.lower[m] \
-                    else v[m] - h
-                rows.append(model([(c, v)]))
-                owner.append((i, m, size, v[m] - c.null[m]))
-    res = train.residuals(train.predict(rows)).reshape(len(rows), -1)
+                v[m] = value
+                trial = model(given + [(c, v)])
+                if not _applies(trial):
+                    continue
+                rows.append(trial)
+                owner.append((i, size == STEP, v))
+    res = train.residuals(train.predict(rows)).reshape(len(rows), len(train), -1)
+    counts = train.counts
+
+    def cost(r: np.ndarray) -> float:  # (K, m) residuals: the per-window cost of fit.window_cost
+        return float(np.sum(counts * np.log1p(np.sum(r * r, axis=1) / counts)))
+
     r0 = res[0]
-    s0 = float(r0 @ r0)
-    out = np.zeros(len(cands))
+    s0 = cost(r0)
+    gains = np.zeros(len(cands))
+    starts = [c.null.copy() for c in cands]
     if s0 <= 0:
-        return out
+        return Screened(gains, tuple(starts))
     for i, c in enumerate(cands):
-        mine = [(k, size, h) for k, (j, m, size, h) in enumerate(owner) if j == i]
-        cols = [(k, h) for k, size, h in mine if size == STEP]
-        jac = np.column_stack([(res[1 + k] - r0) / h for k, h in cols])
-        step = -np.linalg.lstsq(jac, r0, rcond=None)[0]
-        step = np.clip(c.null + step, c.lower, c.upper) - c.null
-        after = [float(np.sum((r0 + jac @ step) ** 2))] + [float(res[1 + k] @ res[1 + k]) for k, _, _ in mine]
-        out[i] = max(0.0, (s0 - min(after)) / s0)
-    return out
+        mine = [(1 + k, fd, v) for k, (j, fd, v) in enumerate(owner) if j == i]
+        tried: list[tuple[float, np.ndarray]] = []
+        cols = [(k, v) for k, fd, v in mine if fd]
+        if cols:
+            jac = np.stack([(res[k] - r0) / float(np.sum(v - c.null)) for k, v in cols], axis=-1)  # (K, m, P)
+            step = -np.linalg.lstsq(jac.reshape(-1, len(cols)), r0.ravel(), rcond=None)[0]
+            step = np.clip(c.null + step, c.lower, c.upper) - c.null
+            tried.append((cost(r0 + jac @ step), c.null + step))
+        tried += [(cost(res[k]), v) for k, _, v in mine]
+        if not tried:
+            continue
+        after, start = min(tried, key=lambda t: t[0])
+        gains[i] = max(0.0, -np.expm1(-(s0 - after) / float(np.sum(counts))))
+        starts[i] = start
+    return Screened(gains, tuple(starts))
 
 
 def diagnose(recording: Recording, *, options: Options = Options(),
@@ -159,12 +216,14 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     train = Windowset.of(base, _spread(k[0::2], options.max_train))
     held = Windowset.of(base, _spread(k[1::2], options.max_held))
     say("screening")
-    gains = screen(Windowset.of(base, _spread(train.index, MAX_SCREEN)), cands)
+    screened = screen(train.subset(_spread(np.arange(len(train)), MAX_SCREEN)), cands)
+    gains = screened.gains
     order = np.argsort(-gains, kind="stable")
     fits: list[Fit] = []
-    for c in [cands[i] for i in order[: options.fit_top]]:
-        say(f"fitting {c.label}")
-        fits.append(fit(train, [c], max_evaluations=options.evaluations))
+    for i in order[: options.fit_top]:
+        say(f"fitting {cands[i].label}")
+        fits.append(fit(train, [cands[i]], start=[screened.starts[i]], max_evaluations=options.evaluations,
+                        x_scale=1.0))
     first_pass = ranked(score(held, fits))
     refined: list[Score] = []
     held0 = held.restarted(())  # the nominal model judged from start states estimated as often as the others'
@@ -180,26 +239,32 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     tried = tuple(Tried(cands[i], float(gains[i]), by_label.get(cands[i].label)) for i in order)
     best = scores[0] if scores else None
     final = best
-    if best is not None and significant(best, options.thresholds):
+    pairs: list[Score] = []
+    if best is not None and significant(best, options.thresholds) and options.pair_top > 0:
         first = best.fit
-        for s in scores[1 : 1 + options.pair_top]:
-            second = s.fit.candidates[0]
-            if set(second.keys) & set(first.candidates[0].keys):
-                continue
-            say(f"fitting {first.label} + {second.label}")
-            pair, _ = _refit(starts[first.label], (first.candidates[0], second), (first.values[0], s.fit.values[0]),
-                             None, options)
+        own = starts.get(first.label, train)
+        others = [c for c in cands if not set(c.keys) & set(first.candidates[0].keys)]
+        say(f"screening second effects beside {first.label}")
+        second = screen(own.subset(_spread(np.arange(len(own)), MAX_SCREEN)), others,
+                        given=[(first.candidates[0], first.values[0])])
+        for i in np.argsort(-second.gains, kind="stable")[: options.pair_top]:
+            partner = others[i]
+            say(f"fitting {first.label} + {partner.label}")
+            pair, _ = _refit(own, (first.candidates[0], partner), (first.values[0], second.starts[i]), None, options)
             judged = score(held0, [pair], restarted=[held.restarted(pair.effects)])[0]
-            further = (final.after - judged.after) / final.after if final.after > 0 else 0.0
-            if judged.score > final.score and further >= options.thresholds.pair:
-                final = judged
-                break
+            pairs.append(judged)
+        best_pair = ranked(pairs)[0] if pairs else None
+        if best_pair is not None:
+            further = (final.after - best_pair.after) / final.after if final.after > 0 else 0.0
+            if best_pair.score > final.score and further >= options.thresholds.pair:
+                final = best_pair
     answer = verdict(best, final, options.thresholds)
     model = final.fit.effects if final is not None else ()
     own = held.restarted(model) if model else held
     predicted = np.concatenate([held0.predict([()]), own.predict([model])])
     return Diagnosis(recording=recording, replay=base, train=train, held=held, tried=tried, ranking=tuple(scores),
-                     selected=final, verdict=answer, predicted=predicted, elapsed_s=time.perf_counter() - t0)
+                     selected=final, verdict=answer, predicted=predicted, elapsed_s=time.perf_counter() - t0,
+                     pairs=tuple(pairs))
 
 
 def _refit(train: Windowset, cands: Sequence[Candidate], values: Sequence[np.ndarray], effects, options: Options

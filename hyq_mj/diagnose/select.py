@@ -1,7 +1,9 @@
 """Scoring fitted candidates on held-out windows, ranking them, and the verdict.
 
 Every judgement is in noise-floor units: ``S`` is the sum over the held-out windows' evaluated samples and every
-observed channel of (residual / noise std)². For a fit that lowers the nominal model's ``S0`` to ``S1`` with ``P``
+observed channel of (residual / noise std)², taken window by window with each window's own error variance
+(``fit.window_cost``; ``S = n (exp(L / n) - 1)`` with ``L = sum_w n_w log(1 + S_w / n_w)``): one window in which a
+model errs wildly, at a joint limit say, does not decide the verdict alone. For a fit that lowers the nominal model's ``S0`` to ``S1`` with ``P``
 parameters over ``n`` residual scalars:
 
 - ``score = n log(S0 / S1) - P log(n)`` (the Bayesian information criterion's gain, in nats, with the residual
@@ -23,7 +25,7 @@ from typing import Sequence
 
 import numpy as np
 
-from hyq_mj.diagnose.fit import Fit, Windowset
+from hyq_mj.diagnose.fit import Fit, Windowset, equivalent, window_cost
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,7 +54,7 @@ class Score:
 
     Attributes:
       fit: the fit.
-      before, after: ``S0`` and ``S1`` (noise-floor units).
+      before, after: ``S0`` and ``S1`` (noise-floor units, windows weighted by their own variance).
       n: residual scalars.
       per_channel: (C, 2) the mean squared residual per channel before and after.
       per_window: (K, 2) the mean squared residual per held-out window before and after.
@@ -90,7 +92,7 @@ def score(held: Windowset, fits: Sequence[Fit], *, restarted: Sequence[Windowset
     r2 = held.residuals(predicted) ** 2  # (1 + F, K, n, C)
     valid = np.isfinite(held.observed)
     n = int(valid.sum())
-    total = r2.sum(axis=(1, 2, 3))
+    total = [equivalent(c, n) for c in window_cost(r2, held.counts)]
     channel = r2.sum(axis=(1, 2)) / np.maximum(valid.sum(axis=(0, 1)), 1)
     window = r2.sum(axis=(2, 3)) / np.maximum(valid.sum(axis=(1, 2)), 1)
     return [Score(fit=f, before=float(total[0]), after=float(total[i + 1]), n=n,
