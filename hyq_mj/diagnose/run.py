@@ -11,7 +11,7 @@ import numpy as np
 from hyq_mj.compare.replay import Replay, replay
 from hyq_mj.diagnose.candidates import PRESSURE_ONLY, Candidate, candidates
 from hyq_mj.diagnose.fit import STEP, Fit, Windowset, fit
-from hyq_mj.diagnose.select import Score, Thresholds, explains, ranked, score, significant, verdict
+from hyq_mj.diagnose.select import Score, Thresholds, accept_pair, ranked, score, significant, verdict
 from hyq_mj.recordings.base import Recording
 
 FIT_TOP = 6  # candidates fitted in full after the screen
@@ -254,10 +254,8 @@ def diagnose(recording: Recording, *, options: Options = Options(),
             judged = score(held0, [pair], restarted=[held.restarted(pair.effects)])[0]
             pairs.append(judged)
         best_pair = ranked(pairs)[0] if pairs else None
-        if best_pair is not None:
-            further = (final.after - best_pair.after) / final.after if final.after > 0 else 0.0
-            if best_pair.score > final.score and further >= options.thresholds.pair:
-                final = best_pair
+        if best_pair is not None and accept_pair(final, best_pair, options.thresholds):
+            final = best_pair
     answer = verdict(best, final, options.thresholds)
     model = final.fit.effects if final is not None else ()
     own = held.restarted(model) if model else held

@@ -115,6 +115,13 @@ def explains(s: Score, thresholds: Thresholds) -> bool:
     return (s.after / s.before <= thresholds.leftover) or (s.after / s.n <= thresholds.floor)
 
 
+def accept_pair(single: Score, pair: Score, thresholds: Thresholds) -> bool:
+    """Forward selection's rule: the pair raises the score and removes at least ``thresholds.pair`` of what the
+    single effect left."""
+    further = (single.after - pair.after) / single.after if single.after > 0 else 0.0
+    return pair.score > single.score and further >= thresholds.pair
+
+
 def verdict(best: Score | None, final: Score | None, thresholds: Thresholds) -> str:
     """``found``, ``none`` or ``unexplained`` from the best single fit and the final selection (see the module)."""
     if best is None:

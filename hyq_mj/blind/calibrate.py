@@ -1,0 +1,165 @@
+"""Calibrating the verdict's thresholds on the blind benchmark's tuning cases.
+
+``python -m hyq_mj.blind.calibrate RESULTS.json [...] [--none-rate R]`` reads the ``results.json`` of blind runs on
+tuning seeds (below 1000), re-derives every case's verdict from the held-out scores it stored (each candidate's and
+each pair's ``score``, ``left``, ``floor``, ``before``) under each set of thresholds of a grid, and prints the set
+that names the most hidden effects first while answering ``none`` on at least ``R`` of the ``none`` cases (then: the
+most outside-library cases ``unexplained``; ties go to the stricter set). The rule is ``select.verdict`` and
+``select.accept_pair`` themselves, run on the stored numbers. Pairs were judged in the run only when its own first
+effect was significant, so a grid point with a lower ``minimum`` than the run's can miss pairs (said in the output).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import itertools
+import json
+import pathlib
+import sys
+from typing import Iterable, Sequence
+
+from hyq_mj.diagnose.select import Thresholds, accept_pair, verdict
+
+GRID = {
+    "minimum": (0.3, 0.4, 0.5, 0.6, 0.7, 0.8),
+    "pair": (0.2, 0.3, 0.4, 0.5, 0.6),
+    "leftover": (0.2, 0.3, 0.4, 0.5, 0.6),
+    "structure": (1e3, 1e4, 1e5, 1e6, 1e9),
+}
+"""The thresholds tried (``floor`` is held at its default)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class _Stored:
+    """A held-out score as ``results.json`` keeps it, per scalar (``n`` = 1): what ``select`` reads of a Score."""
+
+    label: str
+    score: float
+    before: float
+    after: float
+    n: int = 1
+
+    @property
+    def gain(self) -> float:
+        return (self.before - self.after) / self.before if self.before > 0 else 0.0
+
+
+@dataclasses.dataclass(frozen=True)
+class Rates:
+    """What a set of thresholds gives on the cases: fractions (and counts) of each target."""
+
+    top1: tuple[int, int]
+    both: tuple[int, int]
+    none: tuple[int, int]
+    outside: tuple[int, int]
+
+    @staticmethod
+    def _f(pair: tuple[int, int]) -> float:
+        return pair[0] / pair[1] if pair[1] else 1.0
+
+    def line(self) -> str:
+        def one(name: str, pair: tuple[int, int]) -> str:
+            return f"{name} {100 * self._f(pair):.0f} % ({pair[0]}/{pair[1]})"
+
+        return ", ".join([one("top-1", self.top1), one("both", self.both), one("none->none", self.none),
+                          one("outside->unexplained", self.outside)])
+
+
+def _scores(case: dict) -> tuple[list[_Stored], list[_Stored]]:
+    singles, pairs = [], []
+    for label, s in case["scores"].items():
+        if "score" not in s:
+            continue
+        stored = _Stored(label, s["score"], s["before"], s["floor"])
+        (pairs if " + " in label else singles).append(stored)
+    order = {label: i for i, label in enumerate(case["ranking"])}
+    singles.sort(key=lambda x: order.get(x.label, len(order)))
+    pairs.sort(key=lambda x: (x.score, x.gain), reverse=True)
+    return singles, pairs
+
+
+def rederive(case: dict, thresholds: Thresholds) -> tuple[str, tuple[str, ...]]:
+    """The verdict and the named labels of one stored case under ``thresholds``."""
+    singles, pairs = _scores(case)
+    best = singles[0] if singles else None
+    final = best
+    if best is not None and pairs and accept_pair(best, pairs[0], thresholds) \
+            and pairs[0].label.startswith(best.label + " + "):
+        final = pairs[0]
+    answer = verdict(best, final, thresholds)
+    return answer, (tuple(final.label.split(" + ")) if answer == "found" and final is not None else ())
+
+
+def rates(cases: Sequence[dict], thresholds: Thresholds) -> Rates:
+    top1 = [0, 0]
+    both = [0, 0]
+    none = [0, 0]
+    outside = [0, 0]
+    for c in cases:
+        answer, found = rederive(c, thresholds)
+        if c["kind"] in ("one", "two"):
+            top1[1] += 1
+            top1[0] += bool(found) and found[0] in c["truth"]
+            if c["kind"] == "two":
+                both[1] += 1
+                both[0] += all(t in found for t in c["truth"])
+        elif c["kind"] == "none":
+            none[1] += 1
+            none[0] += answer == "none"
+        else:
+            outside[1] += 1
+            outside[0] += answer == "unexplained"
+    return Rates(tuple(top1), tuple(both), tuple(none), tuple(outside))
+
+
+def calibrate(cases: Sequence[dict], *, none_rate: float = 0.95,
+              grid: dict[str, Iterable[float]] | None = None) -> tuple[Thresholds, Rates]:
+    """The thresholds of ``grid`` that maximise the top-1 rate (then both effects of two-effect cases, then the
+    outside rate) with ``none`` answered on at least ``none_rate`` of the ``none`` cases; ties to the stricter."""
+    grid = GRID if grid is None else grid
+    names = list(grid)
+    best_key, best = None, None
+    for values in itertools.product(*(grid[n] for n in names)):
+        t = dataclasses.replace(Thresholds(), **dict(zip(names, values)))
+        r = rates(cases, t)
+        admissible = Rates._f(r.none) >= none_rate
+        key = (admissible, Rates._f(r.top1) + Rates._f(r.both) * 0.25, Rates._f(r.outside), t.minimum, t.pair,
+               -t.leftover, t.structure)
+        if best_key is None or key > best_key:
+            best_key, best = key, (t, r)
+    assert best is not None
+    return best
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m hyq_mj.blind.calibrate", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("results", nargs="+", help="results.json of blind runs on tuning seeds")
+    p.add_argument("--none-rate", type=float, default=0.95, help="least fraction of none cases answered none")
+    args = p.parse_args(argv)
+    cases: list[dict] = []
+    for name in args.results:
+        path = pathlib.Path(name)
+        try:
+            loaded = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as error:
+            sys.stderr.write(f"{p.prog}: error: {path}: {error}\n")
+            return 2
+        if not isinstance(loaded, list) or not all(isinstance(c, dict) and "scores" in c for c in loaded):
+            sys.stderr.write(f"{p.prog}: error: {path}: not a blind run's results.json with per-candidate scores\n")
+            return 2
+        reported = [c["seed"] for c in loaded if c["seed"] >= 1000]
+        if reported:
+            sys.stderr.write(f"{p.prog}: error: {path}: seeds {reported[:3]}... are in the reported range (>= 1000); "
+                             "calibrate on tuning seeds only\n")
+            return 2
+        cases += loaded
+    t, r = calibrate(cases, none_rate=args.none_rate)
+    print(f"{len(cases)} tuning cases; default {rates(cases, Thresholds()).line()}")
+    print(f"chosen minimum={t.minimum} pair={t.pair} leftover={t.leftover} structure={t.structure:g}: {r.line()}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

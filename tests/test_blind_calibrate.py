@@ -1,0 +1,58 @@
+"""The thresholds' calibration re-derives the run's own verdicts from the stored scores, and picks thresholds that
+keep the none cases none."""
+
+import json
+
+import pytest
+
+from hyq_mj.blind.calibrate import calibrate, main, rates, rederive
+from hyq_mj.diagnose.select import Thresholds
+
+
+def _case(kind, truth, scores, ranking):
+    return {"seed": 1, "kind": kind, "truth": truth, "ranking": ranking, "scores": scores}
+
+
+def _s(score, before, floor):
+    return {"score": score, "before": before, "floor": floor, "gain": (before - floor) / before,
+            "left": floor / before}
+
+
+FOUND = _case("one", ["friction[knee]"], {"friction[knee]": _s(5000.0, 100.0, 5.0), "bulk_modulus": _s(10.0, 100.0, 90.0)},
+              ["friction[knee]", "bulk_modulus"])
+WEAK = _case("none", [], {"bulk_modulus": _s(800.0, 10.0, 4.5)}, ["bulk_modulus"])  # gain 0.55
+PAIR = _case("two", ["friction[knee]", "bulk_modulus"],
+             {"friction[knee]": _s(5000.0, 100.0, 20.0), "friction[knee] + bulk_modulus": _s(6000.0, 100.0, 8.0)},
+             ["friction[knee]"])
+
+
+def test_rederive_follows_select():
+    t = Thresholds(minimum=0.6, pair=0.3, leftover=0.3, floor=4.0, structure=1e4)
+    assert rederive(FOUND, t) == ("found", ("friction[knee]",))
+    assert rederive(WEAK, t) == ("none", ())
+    assert rederive(PAIR, t) == ("found", ("friction[knee]", "bulk_modulus"))
+    assert rederive(PAIR, Thresholds(pair=0.7)) == ("found", ("friction[knee]",))  # the pair removes 60 % of the rest
+    assert rederive(PAIR, Thresholds(pair=0.7, leftover=0.1)) == ("unexplained", ())  # the single leaves 20 %
+    assert rederive(WEAK, Thresholds(minimum=0.5)) == ("unexplained", ())  # significant, but leaves 45 %
+
+
+def test_calibration_keeps_none_cases_none():
+    t, r = calibrate([FOUND, WEAK, PAIR], none_rate=1.0)
+    assert r.none == (1, 1)
+    assert r.top1 == (2, 2)
+    assert t.minimum > 0.55
+    assert rates([FOUND, WEAK, PAIR], t) == r
+
+
+def test_cli_refuses_reported_seeds_and_bad_files(tmp_path, capsys):
+    bad = tmp_path / "r.json"
+    bad.write_text(json.dumps([dict(FOUND, seed=1000)]))
+    assert main([str(bad)]) == 2
+    assert "reported range" in capsys.readouterr().err
+    bad.write_text("{")
+    assert main([str(bad)]) == 2
+    assert "r.json" in capsys.readouterr().err
+    good = tmp_path / "g.json"
+    good.write_text(json.dumps([FOUND, WEAK, PAIR]))
+    assert main([str(good)]) == 0
+    assert "chosen minimum=" in capsys.readouterr().out
