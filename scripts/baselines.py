@@ -14,7 +14,8 @@ its cases) the script synthesises:
   their effects); the network runs as trained (it has no input for it; the payload, a rigid-body change, is in its
   MuJoCo model, the pump is not).
 
-Every model starts from the state the test recording measures at each start sample (``hyq_mj.baselines.compare``)
+A last row, ``recorded forces``, is the network's floor: its MuJoCo path driven by the test recording's own measured
+cylinder forces (what a perfect force prediction would leave). Every model starts from the state the test recording measures at each start sample (``hyq_mj.baselines.compare``)
 and runs the recorded valve commands open loop; the table gives the mean RMS angle error (rad) over the starts.
 
     python scripts/baselines.py [--scenarios leak,friction,turbulent] [--train 24] [--test 6] [--spacing 0.1] ...
@@ -118,7 +119,7 @@ def main() -> None:
     results: dict[tuple[str, str, str, float], np.ndarray] = {}
     failed: dict[tuple[str, str, str, float], int] = {}
     notes: list[str] = []
-    kinds = ("nominal", "named physics", "every candidate", "actuator network")
+    kinds = ("nominal", "named physics", "every candidate", "actuator network", "recorded forces")
     for scenario in names:
         truth = SCENARIOS[scenario] + (BRISTLES,)
         t0 = time.perf_counter()
@@ -137,7 +138,8 @@ def main() -> None:
             models = [C.PhysicsModel("nominal"),
                       C.named_physics(part),
                       C.every_candidate(part, max_evaluations=args.every_evaluations),
-                      C.network(part, options=net_options)]
+                      C.network(part, options=net_options),
+                      C.RecordedForces()]
             for kind, model in zip(kinds, models):
                 line = f"[{scenario}, {fraction:.0%} = {part.duration:.1f} s] {kind}: built in {model.elapsed_s:.0f} s"
                 if model.note:
@@ -171,7 +173,10 @@ def main() -> None:
                         bad = failed[(s, kind, test, fraction)]
                         cells.append(f"{v:10.4f}" + ("" if not bad else f"({bad}x)"))
                     print(f"{kind:<17} {test:<16} {h:>6g}s {fraction:>5.0%}" + "".join(f" {c:>10}" for c in cells))
-    print("(Nx): N start points whose simulation failed, left out of the mean")
+    print("(Nx): N start points whose simulation failed, left out of the mean (a fitted model the engine refuses "
+          "fails at every start)")
+    print("recorded forces: not a model, the network's floor: its MuJoCo path driven by the test's own measured "
+          "cylinder forces")
     print(f"wall time {wall:.0f} s ({wall / 60:.1f} min), load average {os.getloadavg()[0]:.1f}")
 
 

@@ -105,3 +105,9 @@ def test_the_recorded_forces_applied_in_mujoco_reproduce_the_recorded_angles(rec
     held_rms = np.sqrt(np.mean((held - measured) ** 2, axis=(1, 2)))
     assert np.all(rms < 0.03), rms  # an open loop under forces integrates their noise: a few hundredths of a rad
     assert np.all(rms < 0.2 * held_rms), (rms, held_rms)
+
+
+def test_the_recorded_forces_floor_is_below_a_centimetre_of_angle(recording):
+    options = C.HorizonOptions(horizons=(0.2,), spacing=0.5)
+    floor = C.horizon_errors(recording, C.RecordedForces(), options=options)
+    assert floor.failed == 0 and floor.mean[0] < 0.01

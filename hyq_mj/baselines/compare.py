@@ -80,12 +80,14 @@ class PhysicsModel:
       effects: the effect records (``hyq_mj.engine.effects``).
       note: how it was obtained (the diagnosis's verdict, the fit's status).
       elapsed_s: the wall time it took to build, s.
+      error: why no model came out (the diagnosis or the fit raised), else None; its errors are then NaN.
     """
 
     name: str
     effects: tuple[Effect, ...] = ()
     note: str = ""
     elapsed_s: float = 0.0
+    error: str | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,7 +107,21 @@ class NetworkModel:
     elapsed_s: float = 0.0
 
 
-Model = Union[PhysicsModel, NetworkModel]
+@dataclasses.dataclass(frozen=True)
+class RecordedForces:
+    """Not a model but the network's floor: the MuJoCo path the network drives, under the test recording's own
+    measured cylinder forces (``actuator_net.apply_forces``): the error a perfect force prediction would leave.
+
+    Attributes:
+      name: its label in the tables.
+    """
+
+    name: str = "recorded forces"
+    note: str = "the network's MuJoCo path under the measured forces"
+    elapsed_s: float = 0.0
+
+
+Model = Union[PhysicsModel, NetworkModel, RecordedForces]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -254,10 +270,18 @@ def horizon_errors(recording: Recording, model: Model, *, condition: Sequence[Ef
     steps = int(round(max(options.horizons) / DT))
     if isinstance(model, NetworkModel):
         q = network_angles(recording, model.net, starts, steps, condition)
+    elif isinstance(model, RecordedForces):
+        x, _, _ = measured_states(recording, starts)
+        forces = actuator_net.cylinder_forces(recording)
+        q = actuator_net.apply_forces(x[:, 0:2], x[:, 2:4], np.stack([forces[s : s + steps] for s in starts]),
+                                      effects=condition, scene=recording.metadata.scene or "fixed")
+    elif isinstance(model, PhysicsModel) and model.error is not None:
+        q = np.full((starts.size, steps, 2), np.nan)
     elif isinstance(model, PhysicsModel):
         q = physics_angles(recording, with_condition(model.effects, condition), starts, steps)
     else:
-        raise ValueError(f"model must be a PhysicsModel or a NetworkModel, got {type(model).__name__}")
+        raise ValueError(f"model must be a PhysicsModel, a NetworkModel or RecordedForces, got "
+                         f"{type(model).__name__}")
     measured = _commands_q(recording, starts, steps)
     e2 = (q - measured) ** 2
     errors = np.column_stack([np.sqrt(np.mean(e2[:, : int(round(h / DT))], axis=(1, 2))) for h in options.horizons])
@@ -272,7 +296,11 @@ def named_physics(recording: Recording, *, name: str = "named physics",
                   options: DiagnoseOptions = DiagnoseOptions()) -> PhysicsModel:
     """The effects the diagnosis of ``recording`` selects (``diagnose``), as a model."""
     t0 = time.perf_counter()
-    d = diagnose(recording, options=options)
+    try:
+        d = diagnose(recording, options=options)
+    except (ValueError, RuntimeError, ArithmeticError) as failed:  # a diagnosis that fails is reported, not hidden
+        return PhysicsModel(name=name, note=f"the diagnosis failed: {type(failed).__name__}: {failed}",
+                            elapsed_s=time.perf_counter() - t0, error=str(failed))
     label = d.selected.fit.label if d.selected is not None else "-"
     note = f"verdict {d.verdict}" + (f": {label}" if d.verdict == "found" else "")
     return PhysicsModel(name=name, effects=tuple(d.effects), note=note, elapsed_s=time.perf_counter() - t0)
@@ -291,7 +319,11 @@ def every_candidate(recording: Recording, *, name: str = "every candidate", max_
     if k.size > max_train:
         k = k[np.unique(np.round(np.linspace(0, k.size - 1, max_train)).astype(int))]
     cands = candidates()
-    result = fit(Windowset.of(base, k), cands, max_evaluations=max_evaluations)
+    try:
+        result = fit(Windowset.of(base, k), cands, max_evaluations=max_evaluations)
+    except (ValueError, RuntimeError, ArithmeticError) as failed:
+        return PhysicsModel(name=name, note=f"the fit failed: {type(failed).__name__}: {failed}",
+                            elapsed_s=time.perf_counter() - t0, error=str(failed))
     note = (f"{sum(len(c.keys) for c in cands)} parameters of {len(cands)} candidates on {k.size} windows, "
             f"{result.evaluations} evaluations")
     try:
