@@ -15,8 +15,8 @@ its cases) the script synthesises:
   MuJoCo model, the pump is not).
 
 A last row, ``recorded forces``, is the network's floor: its MuJoCo path driven by the test recording's own measured
-cylinder forces (what a perfect force prediction would leave). Every model starts from the state the test recording measures at each start sample (``hyq_mj.baselines.compare``)
-and runs the recorded valve commands open loop; the table gives the mean RMS angle error (rad) over the starts.
+cylinder forces (what a perfect force prediction would leave). Every model starts from the state the test recording
+measures at each start sample (``hyq_mj.baselines.compare``) and runs the recorded valve commands open loop; the table gives the mean RMS angle error (rad) over the starts.
 
     python scripts/baselines.py [--scenarios leak,friction,turbulent] [--train 24] [--test 6] [--spacing 0.1] ...
 
