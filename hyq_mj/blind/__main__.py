@@ -78,6 +78,9 @@ def main(argv: list[str] | None = None) -> int:
         if out is not None:
             write_csv(recording, out / f"case{o.seed}.csv")
         found[i] = o
+        if out is not None:  # kept up to date, so that an interrupted run leaves what it did
+            (out / "results.json").write_text(json.dumps([found[k].as_dict() for k in sorted(found)], indent=2)
+                                              + "\n", encoding="utf-8")
         print(f"case {o.seed} ({kind}, {excitation}): truth {', '.join(o.truth) or 'none'} -> "
               f"{o.verdict} {', '.join(o.found)}; ranking {', '.join(o.ranking[:3])}; "
               f"{o.elapsed_s:.1f} s", flush=True)
@@ -119,13 +122,15 @@ def _one_case(job: _Job) -> tuple:
     """Synthesise, diagnose and judge one case: its outcome, kind, excitation and recording."""
     from hyq_mj.blind.cases import case
     from hyq_mj.blind.score import judge
-    from hyq_mj.blind.synth import synthesise
+    from hyq_mj.blind.synth import detectability, synthesise
     from hyq_mj.diagnose.run import Options, diagnose
 
     options = Options(fit_top=2, refine_top=1, pair_top=1) if job.fast else Options()
     c = case(job.seed, duration=job.duration, kinds=job.kinds)
     recording = synthesise(c.synthesis)
-    return judge(c, diagnose(recording, options=options)), c.kind, c.synthesis.excitation, recording
+    seen = detectability(c.synthesis) if c.truths else 0.0
+    return (judge(c, diagnose(recording, options=options), detectability=seen), c.kind, c.synthesis.excitation,
+            recording)
 
 
 if __name__ == "__main__":

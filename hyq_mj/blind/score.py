@@ -29,6 +29,8 @@ class Outcome:
       scores: every judged model (single fits and pairs) by label: held-out ``score``, ``gain``, ``left`` (the
         fraction of the nominal residual it leaves), ``floor`` (its mean squared residual in noise-floor units) and,
         for single candidates, ``screen``: what the thresholds are calibrated from.
+      detectability: ``synth.detectability`` of the case (mean squared change of the signals, noise units).
+      excitation: the lab excitation of the recording.
     """
 
     seed: int
@@ -45,13 +47,15 @@ class Outcome:
     nrmse_after: float
     elapsed_s: float
     scores: dict[str, dict[str, float]] = dataclasses.field(default_factory=dict)
+    detectability: float = float("nan")
+    excitation: str = ""
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
 
 
-def judge(case: Case, d: Diagnosis) -> Outcome:
-    """The outcome of diagnosis ``d`` of ``case``."""
+def judge(case: Case, d: Diagnosis, *, detectability: float = float("nan")) -> Outcome:
+    """The outcome of diagnosis ``d`` of ``case`` (``detectability``: ``synth.detectability`` of it)."""
     labels = tuple(t.label for t in case.truths)
     found = tuple(c.label for c in d.selected.fit.candidates) if d.verdict == "found" and d.selected else ()
     ranking = tuple(s.fit.label for s in d.ranking)
@@ -80,7 +84,8 @@ def judge(case: Case, d: Diagnosis) -> Outcome:
     return Outcome(seed=case.seed, kind=case.kind, truth=labels, verdict=d.verdict, found=found, ranking=ranking,
                    top1=top1, top3=top3, both=both, errors=errors,
                    nrmse_before=float(np.mean(list(before.values()))), nrmse_after=float(np.mean(list(after.values()))),
-                   elapsed_s=d.elapsed_s, scores=scores)
+                   elapsed_s=d.elapsed_s, scores=scores, detectability=detectability,
+                   excitation=case.synthesis.excitation)
 
 
 def table(outcomes: list[Outcome]) -> str:
@@ -102,6 +107,16 @@ def table(outcomes: list[Outcome]) -> str:
     lines.append(f"top-1 correct (effect and place), one- and two-effect cases: "
                  f"{rate([o.top1 for o in outcomes if o.top1 is not None])}")
     lines.append(f"true effect in the top 3: {rate([o.top3 for o in outcomes if o.top3 is not None])}")
+    seen = [o for o in outcomes if o.top1 is not None and np.isfinite(o.detectability)]
+    if seen:
+        for low, high in ((0.0, 1.0), (1.0, 1e3), (1e3, np.inf)):
+            mine = [o for o in seen if low <= o.detectability < high]
+            lines.append(f"  detectability {low:g} to {high:g} (mean squared change of the signals, noise units): "
+                         f"top-1 {rate([o.top1 for o in mine])}, top-3 {rate([o.top3 for o in mine])}")
+    by = sorted({o.excitation for o in outcomes if o.top1 is not None and o.excitation})
+    if by:
+        lines.append("  top-1 by excitation: " + ", ".join(
+            f"{e} {rate([o.top1 for o in outcomes if o.top1 is not None and o.excitation == e])}" for e in by))
     lines.append(f"both effects found, two-effect cases: {rate([o.both for o in outcomes if o.both is not None])}")
     lines.append(f"none cases answered none: {rate([o.verdict == 'none' for o in outcomes if o.kind == 'none'])}")
     lines.append(f"outside-library cases answered unexplained: "

@@ -123,6 +123,29 @@ def synthesise(spec: Synthesis) -> Recording:
         metadata=Metadata(scene="fixed", controller="p", sensors=("synthetic",)))
 
 
+ANGLE_STD = 2 * np.pi / Synthesis.counts / np.sqrt(12.0)  # rad: the default encoder's quantisation noise std
+
+
+def detectability(spec: Synthesis) -> float:
+    """How far the hidden physics of ``spec`` moves the recording, in noise units: the mean over samples and
+    channels (angles, chamber and supply pressures) of ((with - without) / noise std)², where ``with`` and
+    ``without`` are noise-free recordings at the model's step with and without the hidden effects, the valve's
+    play and its dead time (the LuGre bristles, a part of every case, stay in both). Below about 1 the effect moves
+    the signals less than the sensors' own noise: no method can be asked to find it."""
+    from hyq_mj.engine.effects.friction import LuGre
+
+    quiet = dataclasses.replace(spec, fine=False, pressure_std=0.0, counts=0.0, pressures=True)
+    bare = dataclasses.replace(quiet, effects=tuple(e for e in spec.effects if isinstance(e, LuGre)),
+                               hysteresis=0.0, dead_time=0.0)
+    a, b = synthesise(quiet), synthesise(bare)
+    sigma = np.array([ANGLE_STD, ANGLE_STD] + [spec.pressure_std] * 5)
+
+    def channels(r: Recording) -> np.ndarray:
+        return np.column_stack([r.q, r.pressures.reshape(len(r.q), 4), r.supply_pressure])
+
+    return float(np.mean(((channels(a) - channels(b)) / sigma) ** 2))
+
+
 def write_csv(recording: Recording, path) -> None:
     """``recording`` as the canonical CSV (``python -m hyq_mj.run``'s columns; pressures where recorded)."""
     cols = {"time_s": recording.time}

@@ -121,6 +121,21 @@ def model(parts: Iterable[tuple[Candidate, np.ndarray]]) -> tuple[Effect, ...]:
     return tuple(records.values())
 
 
+def applies(effects: Sequence[Effect]) -> bool:
+    """Whether the nominal parameters take the records ``effects`` (a friction change below the nominal friction,
+    say, is refused by the friction law's own validation, inside the record's bounds)."""
+    from hyq_mj.engine.effects.base import EffectError
+    from hyq_mj.hydraulics.params import HydraulicParams
+
+    params = HydraulicParams()
+    try:
+        for e in effects:
+            params = e.apply(params)
+    except (EffectError, ValueError):
+        return False
+    return True
+
+
 def pairs(ranked: Sequence[Candidate]) -> list[tuple[Candidate, Candidate]]:
     """The pairs forward selection tries after ``ranked[0]``: it with each other candidate (other places of the
     same parameters excluded where they are the same scalars)."""

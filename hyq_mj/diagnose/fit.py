@@ -29,7 +29,7 @@ from hyq_mj.compare.replay import Replay
 from hyq_mj.compare.simulate import make_engine, model_effects, simulate
 from hyq_mj.compare.stuck import stuck_joints
 from hyq_mj.compare.windows import Windows
-from hyq_mj.diagnose.candidates import Candidate, model
+from hyq_mj.diagnose.candidates import Candidate, applies, model
 from hyq_mj.engine.effects.base import Effect
 from hyq_mj.engine.effects.sensors import EncoderOffset
 from hyq_mj.engine.engine import Engine
@@ -282,6 +282,8 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
     best = np.clip(null + result.x * scale, lower, upper)
     if start is not None and np.sum(robust(x0)[0] ** 2) < np.sum(robust(best)[0] ** 2):
         best = x0  # the start was better than where the budget of evaluations ended
+    if not applies(effects_of(best)):
+        best = np.clip(null, lower, upper)  # every trial was refused by a law's own validation: nothing was found
     res, jac = evaluate(best)
     r3 = res.reshape(k, -1, windows.observed.shape[-1])
     # the Gauss-Newton covariance with each window weighted by its own variance (1 + S_w / n_w, noise units)

@@ -9,7 +9,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from hyq_mj.compare.replay import Replay, replay
-from hyq_mj.diagnose.candidates import PRESSURE_ONLY, Candidate, candidates
+from hyq_mj.diagnose.candidates import PRESSURE_ONLY, Candidate, applies, candidates
 from hyq_mj.diagnose.fit import STEP, Fit, Windowset, fit
 from hyq_mj.diagnose.select import Score, Thresholds, accept_pair, ranked, score, significant, verdict
 from hyq_mj.recordings.base import Recording
@@ -130,21 +130,6 @@ def _probe(c: Candidate, m: int, size: float) -> float | None:
     return None if v == c.null[m] else float(v)
 
 
-def _applies(effects: Sequence) -> bool:
-    """Whether the nominal parameters take the records ``effects`` (a probe below the nominal friction, say, is
-    refused by the friction law's own validation)."""
-    from hyq_mj.engine.effects.base import EffectError
-    from hyq_mj.hydraulics.params import HydraulicParams
-
-    params = HydraulicParams()
-    try:
-        for e in effects:
-            params = e.apply(params)
-    except (EffectError, ValueError):
-        return False
-    return True
-
-
 def screen(train: Windowset, cands: Sequence[Candidate], *,
            given: Sequence[tuple[Candidate, np.ndarray]] = ()) -> Screened:
     """Screen ``cands`` on ``train``: for each, the best of one bounded Gauss-Newton step from the null value (from
@@ -167,7 +152,7 @@ def screen(train: Windowset, cands: Sequence[Candidate], *,
                 v = c.null.copy()
                 v[m] = value
                 trial = model(given + [(c, v)])
-                if not _applies(trial):
+                if not applies(trial):
                     continue
                 rows.append(trial)
                 owner.append((i, size == STEP, v))
@@ -191,7 +176,8 @@ def screen(train: Windowset, cands: Sequence[Candidate], *,
             jac = np.stack([(res[k] - r0) / float(np.sum(v - c.null)) for k, v in cols], axis=-1)  # (K, m, P)
             step = -np.linalg.lstsq(jac.reshape(-1, len(cols)), r0.ravel(), rcond=None)[0]
             step = np.clip(c.null + step, c.lower, c.upper) - c.null
-            tried.append((cost(r0 + jac @ step), c.null + step))
+            if applies(model(given + [(c, c.null + step)])):
+                tried.append((cost(r0 + jac @ step), c.null + step))
         tried += [(cost(res[k]), v) for k, _, v in mine]
         if not tried:
             continue
