@@ -121,7 +121,7 @@ class _Job:
 def _one_case(job: _Job) -> tuple:
     """Synthesise, diagnose and judge one case: its outcome, kind, excitation and recording."""
     from hyq_mj.blind.cases import case
-    from hyq_mj.blind.score import judge
+    from hyq_mj.blind.score import failed, judge
     from hyq_mj.blind.synth import detectability, synthesise
     from hyq_mj.diagnose.run import Options, diagnose
 
@@ -129,8 +129,12 @@ def _one_case(job: _Job) -> tuple:
     c = case(job.seed, duration=job.duration, kinds=job.kinds)
     recording = synthesise(c.synthesis)
     seen = detectability(c.synthesis) if c.truths else 0.0
-    return (judge(c, diagnose(recording, options=options), detectability=seen), c.kind, c.synthesis.excitation,
-            recording)
+    t0 = time.perf_counter()
+    try:
+        outcome = judge(c, diagnose(recording, options=options), detectability=seen)
+    except Exception as error:  # a diagnosis that fails is a miss the table counts, not the end of the benchmark
+        outcome = failed(c, error, time.perf_counter() - t0)
+    return outcome, c.kind, c.synthesis.excitation, recording
 
 
 if __name__ == "__main__":

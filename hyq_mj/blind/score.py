@@ -88,6 +88,16 @@ def judge(case: Case, d: Diagnosis, *, detectability: float = float("nan")) -> O
                    excitation=case.synthesis.excitation)
 
 
+def failed(case: Case, error: Exception, elapsed_s: float) -> Outcome:
+    """The outcome of a case whose diagnosis raised: verdict ``error`` (a miss), the message kept."""
+    one = case.kind in ("one", "two")
+    return Outcome(seed=case.seed, kind=case.kind, truth=tuple(t.label for t in case.truths), verdict="error",
+                   found=(), ranking=(), top1=False if one else None, top3=False if one else None,
+                   both=False if case.kind == "two" else None, errors={}, nrmse_before=float("nan"),
+                   nrmse_after=float("nan"), elapsed_s=elapsed_s, excitation=case.synthesis.excitation,
+                   scores={"error": {"message": f"{type(error).__name__}: {error}"}})
+
+
 def table(outcomes: list[Outcome]) -> str:
     """The benchmark's summary: confusion matrix, accuracies, false findings, parameter errors, NRMSE, times."""
     lines = []
@@ -128,10 +138,10 @@ def table(outcomes: list[Outcome]) -> str:
     else:
         lines.append("fitted magnitude error: no case with the candidate's own law was found")
     for kind in ("one", "two", "none", "outside"):
-        mine = [o for o in outcomes if o.kind == kind]
+        mine = [o for o in outcomes if o.kind == kind and np.isfinite(o.nrmse_before)]
         if mine:
-            lines.append(f"held-out NRMSE ({kind}, mean over channels): before {np.mean([o.nrmse_before for o in mine]):.4f}"
-                         f", after {np.mean([o.nrmse_after for o in mine]):.4f}")
+            lines.append(f"held-out NRMSE ({kind}, mean over channels): before {np.nanmean([o.nrmse_before for o in mine]):.4f}"
+                         f", after {np.nanmean([o.nrmse_after for o in mine]):.4f}")
     times = [o.elapsed_s for o in outcomes]
     lines.append(f"time per recording: median {np.median(times):.1f} s, max {np.max(times):.1f} s")
     return "\n".join(lines)

@@ -113,6 +113,8 @@ def model(parts: Iterable[tuple[Candidate, np.ndarray]]) -> tuple[Effect, ...]:
     records: dict[str, Effect] = {}
     for cand, values in parts:
         record = records.get(cand.name, EFFECTS[cand.name].null())
+        # a fitter's z-space round trip can leave a value one ulp outside its bound
+        values = np.clip(np.asarray(values, dtype=float), cand.lower, cand.upper)
         keys, values = list(cand.keys), [float(v) for v in values]
         if cand.name == "friction":
             keys += [Key("friction", "static", k.index) for k in cand.keys if k.parameter == "coulomb"]

@@ -1,4 +1,13 @@
-"""The diagnosis of one recording: replay, screen, fit, select (``diagnose(recording)``)."""
+"""The diagnosis of one recording: replay, screen, fit, select (``diagnose(recording)``).
+
+1. The nominal multiple-shooting replay (``compare.replay``) gives the windows; even ones train, odd ones are held.
+2. ``screen``: every candidate probed on both sides of its null value at ``PROBES`` typical scales and one
+   Gauss-Newton step, all rows of one batch; the best ``fit_top`` are fitted, each from its best probe.
+3. The best ``refine_top`` fits are refitted from start states re-estimated under them and judged from their own.
+4. Forward selection: a second screen with the best effect in every row, the best ``pair_top`` partners fitted
+   with it; a pair is kept by ``select.accept_pair``.
+5. ``select.verdict``.
+"""
 
 from __future__ import annotations
 
@@ -29,7 +38,7 @@ class Options:
     Attributes:
       names: the candidate effects (default all eleven).
       fit_top: candidates fitted in full after the linearised screen.
-      pair_top: second candidates tried with the best one.
+      pair_top: second candidates fitted beside the best one (the best of a second screen with it in every row).
       max_train, max_held: the most training and held-out windows.
       evaluations: least-squares evaluations of a first fit (from the nominal start states).
       refine_top: the best first fits refitted from start states re-estimated under them.
