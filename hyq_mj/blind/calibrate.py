@@ -22,8 +22,8 @@ from typing import Iterable, Sequence
 from hyq_mj.diagnose.select import Thresholds, accept_pair, verdict
 
 GRID = {
-    "minimum": (0.3, 0.4, 0.5, 0.6, 0.7, 0.8),
-    "pair": (0.2, 0.3, 0.4, 0.5, 0.6),
+    "minimum": (0.4, 0.5, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9),
+    "pair": (0.2, 0.3, 0.4, 0.5, 0.6, 0.7),
     "leftover": (0.2, 0.3, 0.4, 0.5, 0.6),
     "structure": (1e3, 1e4, 1e5, 1e6, 1e9),
 }

@@ -30,7 +30,10 @@ from hyq_mj.diagnose.fit import Fit, Windowset, equivalent, window_cost
 
 @dataclasses.dataclass(frozen=True)
 class Thresholds:
-    """The verdict's thresholds (calibrated on the blind benchmark's tuning seeds, ``hyq_mj.blind``).
+    """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on 55 tuning cases (seeds
+    0-39, 17 of them ``none``; 10 more ``none`` cases 500-509; 5 outside-library cases 600-604): the set that names
+    the most effects first with every ``none`` case ``none`` (the ``none`` walking cycles at the finer step leave
+    0.70-0.75 of their residual to a bulk-modulus fit, hence the minimum 0.8).
 
     Attributes:
       minimum: the least held-out gain (fraction of the nominal residual removed) that counts as a finding.
@@ -41,11 +44,11 @@ class Thresholds:
         verdict would ignore: it is ``unexplained`` unless explained.
     """
 
-    minimum: float = 0.6
-    pair: float = 0.3
-    leftover: float = 0.3
+    minimum: float = 0.8
+    pair: float = 0.2
+    leftover: float = 0.2
     floor: float = 4.0
-    structure: float = 1e4
+    structure: float = 1e5
 
 
 @dataclasses.dataclass(frozen=True)
