@@ -119,7 +119,7 @@ def table(outcomes: list[Outcome]) -> str:
     lines.append(f"true effect in the top 3: {rate([o.top3 for o in outcomes if o.top3 is not None])}")
     seen = [o for o in outcomes if o.top1 is not None and np.isfinite(o.detectability)]
     if seen:
-        for low, high in ((0.0, 1.0), (1.0, 1e3), (1e3, np.inf)):
+        for low, high in ((0.0, 1.0), (1.0, 1e4), (1e4, 1e6), (1e6, np.inf)):
             mine = [o for o in seen if low <= o.detectability < high]
             lines.append(f"  detectability {low:g} to {high:g} (mean squared change of the signals, noise units): "
                          f"top-1 {rate([o.top1 for o in mine])}, top-3 {rate([o.top3 for o in mine])}")
@@ -128,7 +128,11 @@ def table(outcomes: list[Outcome]) -> str:
         lines.append("  top-1 by excitation: " + ", ".join(
             f"{e} {rate([o.top1 for o in outcomes if o.top1 is not None and o.excitation == e])}" for e in by))
     lines.append(f"both effects found, two-effect cases: {rate([o.both for o in outcomes if o.both is not None])}")
-    lines.append(f"none cases answered none: {rate([o.verdict == 'none' for o in outcomes if o.kind == 'none'])}")
+    lines.append(f"none cases answered none: {rate([o.verdict == 'none' for o in outcomes if o.kind == 'none'])}; "
+                 f"false findings on none cases: {rate([o.verdict == 'found' for o in outcomes if o.kind == 'none'])}")
+    lines.append(f"one-effect findings with a spurious second effect: "
+                 f"{rate([len(o.found) > 1 for o in outcomes if o.kind == 'one' and o.found])}; wrong effects named in all "
+                 f"findings: {rate([f not in o.truth for o in outcomes if o.found for f in o.found])}")
     lines.append(f"outside-library cases answered unexplained: "
                  f"{rate([o.verdict == 'unexplained' for o in outcomes if o.kind == 'outside'])}")
     errs = [e for o in outcomes for e in o.errors.values()]
