@@ -1,0 +1,38 @@
+"""The blind benchmark's outside-library effect (a valve play), its detectability measure and its kinds."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from hyq_mj.blind import __main__ as blind_cli
+from hyq_mj.blind.cases import case
+from hyq_mj.blind.synth import Synthesis, detectability, synthesise
+from hyq_mj.engine import effects as fx
+
+SHORT = Synthesis(excitation="chirp", duration=0.6, fine=False, seed=3)
+
+
+def test_a_valve_play_changes_the_recording_and_is_detectable():
+    plain, played = synthesise(SHORT), synthesise(dataclasses.replace(SHORT, hysteresis=0.1))
+    np.testing.assert_array_equal(plain.time, played.time)
+    assert np.max(np.abs(plain.q - played.q)) > 1e-4  # rad: the play lags the spool behind the command
+    assert detectability(dataclasses.replace(SHORT, hysteresis=0.1)) > 1.0
+
+
+def test_detectability_is_zero_without_hidden_physics_and_grows_with_it():
+    bristles = (fx.LuGre(sigma0=(1e7, 1e7), sigma1=(0.0, 0.0)),)
+    assert detectability(dataclasses.replace(SHORT, effects=bristles)) == 0.0  # the bristles are in both
+    small = detectability(dataclasses.replace(SHORT, effects=bristles + (fx.PayloadMass(mass=0.3),)))
+    large = detectability(dataclasses.replace(SHORT, effects=bristles + (fx.PayloadMass(mass=3.0),)))
+    assert 0.0 < small < large
+
+
+def test_kinds_restrict_the_draw_and_bad_kinds_are_refused(capsys):
+    assert {case(s, kinds=("none",)).kind for s in range(5)} == {"none"}
+    outside = case(0, kinds=("outside",))
+    assert outside.truths[0].name == "valve_hysteresis" and 0.03 <= outside.synthesis.hysteresis <= 0.1
+    with pytest.raises(ValueError, match="kinds must be some of"):
+        case(0, kinds=("several",))
+    assert blind_cli.main(["--kinds", "none,several"]) == 2
+    assert "--kinds must be some of" in capsys.readouterr().err
