@@ -37,8 +37,9 @@ from hyq_mj.diagnose.fit import Windowset, fit
 from hyq_mj.diagnose.run import Options as DiagnoseOptions
 from hyq_mj.diagnose.run import diagnose
 from hyq_mj.engine.blowup import BlowUpError
+from hyq_mj.engine.effects import merged
 from hyq_mj.engine.effects.base import Effect
-from hyq_mj.engine.effects.sensors import EncoderOffset
+from hyq_mj.engine.effects.sensors import encoder_offset
 from hyq_mj.hydraulics.params import HydraulicParams
 from hyq_mj.recordings.base import Recording
 
@@ -170,15 +171,7 @@ def sliced(recording: Recording, fraction: float) -> Recording:
 def with_condition(effects: Sequence[Effect], condition: Sequence[Effect]) -> tuple[Effect, ...]:
     """``effects`` with the known condition's records added; a record of an effect already there is merged into
     it, the changes from the null value added (a fitted payload of 0.1 kg and a known 2 kg give 2.1 kg)."""
-    out: dict[str, Effect] = {e.NAME: e for e in effects}
-    for r in condition:
-        if r.NAME in out:
-            keys = type(r).keys(all_parameters=True)
-            a, b, null = out[r.NAME].vector(keys), r.vector(keys), type(r).null().vector(keys)
-            out[r.NAME] = out[r.NAME].with_vector(keys, a + b - null)
-        else:
-            out[r.NAME] = r
-    return tuple(out.values())
+    return merged(tuple(effects) + tuple(condition))
 
 
 def start_samples(recording: Recording, options: HorizonOptions = HorizonOptions(), *, depth: int = 1
@@ -192,14 +185,6 @@ def start_samples(recording: Recording, options: HorizonOptions = HorizonOptions
         raise ValueError(f"the recording is {recording.duration:.2f} s long: a {max(options.horizons):g} s horizon "
                          f"after a {options.margin:g} s margin needs at least {(first + steps + 1) * DT:.2f} s")
     return np.arange(first, last + 1, max(1, int(round(options.spacing / DT))))
-
-
-def _offset(effects: Sequence[Effect]) -> np.ndarray:
-    out = np.zeros(2)
-    for e in effects:
-        if isinstance(e, EncoderOffset):
-            out += np.asarray(e.offset)
-    return out
 
 
 def measured_states(recording: Recording, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -225,7 +210,7 @@ def physics_angles(recording: Recording, effects: Sequence[Effect], starts: np.n
     """(K, steps, 2) the angles (rad, as the model's sensors report them) the engine with ``effects`` predicts
     after each start sample (one batch; if it fails, row by row, NaN where a row fails)."""
     x, z, zd = measured_states(recording, starts)
-    x[:, 0:2] -= _offset(effects)  # the measured angles less the model's encoder offset are its true ones
+    x[:, 0:2] -= encoder_offset(effects)  # the measured angles less the model's encoder offset are its true ones
     cmd = _commands(recording, starts, steps)
     scene = recording.metadata.scene or "fixed"
     try:

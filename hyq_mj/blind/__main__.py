@@ -11,22 +11,17 @@ on cases the thresholds never saw.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import pathlib
 import sys
 import time
 
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:
-        sys.stderr.write(f"{self.prog}: error: {message}\n")
-        raise SystemExit(2)
+from hyq_mj._cli import Parser, fail
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = _Parser(prog="python -m hyq_mj.blind", description=__doc__)
+    p = Parser(prog="python -m hyq_mj.blind", description=__doc__)
     p.add_argument("--cases", type=int, default=10, help="number of cases (default 10)")
     p.add_argument("--seed", type=int, default=1000, help="first case's seed (default 1000: the reported range)")
     p.add_argument("--duration", type=float, default=4.0, help="seconds per recording (default 4)")
@@ -75,10 +70,9 @@ def main(argv: list[str] | None = None) -> int:
 
     def done(i: int, result: tuple) -> None:
         o, kind, excitation, recording = result
-        if out is not None:
-            write_csv(recording, out / f"case{o.seed}.csv")
         found[i] = o
-        if out is not None:  # kept up to date, so that an interrupted run leaves what it did
+        if out is not None:  # results.json kept up to date, so that an interrupted run leaves what it did
+            write_csv(recording, out / f"case{o.seed}.csv")
             (out / "results.json").write_text(json.dumps([found[k].as_dict() for k in sorted(found)], indent=2)
                                               + "\n", encoding="utf-8")
         print(f"case {o.seed} ({kind}, {excitation}): truth {', '.join(o.truth) or 'none'} -> "
@@ -91,20 +85,15 @@ def main(argv: list[str] | None = None) -> int:
                 out.mkdir(parents=True, exist_ok=True)
             cluster.run(_one_case, jobs, keys=[f"blind-case-{s}" for s in seeds], on_result=done)
     except SweepError as error:
-        sys.stderr.write(f"{prog}: error: {' '.join(str(error).split())}\n")
-        return 2
+        return fail(prog, error)
     except TaskError as error:
-        sys.stderr.write(f"{prog}: error: {' '.join(str(error).split())}\n")
-        return 1
+        return fail(prog, error, 1)
     except KeyboardInterrupt:
         return 130
     outcomes = [found[i] for i in range(len(jobs))]
     print()
     print(table(outcomes))
     print(f"total {time.perf_counter() - t0:.0f} s for {len(outcomes)} cases")
-    if out is not None:
-        (out / "results.json").write_text(json.dumps([o.as_dict() for o in outcomes], indent=2) + "\n",
-                                          encoding="utf-8")
     return 0
 
 

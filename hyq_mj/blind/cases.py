@@ -127,21 +127,9 @@ def case(seed: int, *, duration: float = 4.0, kinds: tuple[str, ...] = KINDS) ->
         play = float(np.exp(rng.uniform(np.log(0.03), np.log(0.1))))
         truths = (Truth("valve_hysteresis", None, None, play, (), False),)
     bristles = (fx.LuGre(sigma0=(STIFF_BRISTLES, STIFF_BRISTLES), sigma1=(0.0, 0.0)),)
-    records = _merged([r for t in truths for r in t.records]) + bristles
+    records = fx.merged(r for t in truths for r in t.records) + bristles
     excitation = str(rng.choice(EXCITATIONS + ("mix",)))
     return Case(seed=seed, kind=kind, truths=truths,
                 synthesis=Synthesis(excitation=excitation, duration=duration, effects=records, hysteresis=play,
                                     seed=seed))
 
-
-def _merged(records: list[Effect]) -> tuple[Effect, ...]:
-    """Two records of one effect (two truths of one kind) as one, their changes added."""
-    out: dict[str, Effect] = {}
-    for r in records:
-        if r.NAME in out:
-            keys = type(r).keys(all_parameters=True)
-            a, b, null = out[r.NAME].vector(keys), r.vector(keys), type(r).null().vector(keys)
-            out[r.NAME] = out[r.NAME].with_vector(keys, a + b - null)
-        else:
-            out[r.NAME] = r
-    return tuple(out.values())

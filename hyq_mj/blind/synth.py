@@ -4,7 +4,6 @@ simulated at a finer step than the model (0.1 ms, two hydraulic substeps), with 
 from __future__ import annotations
 
 import dataclasses
-from typing import Sequence
 
 import numpy as np
 

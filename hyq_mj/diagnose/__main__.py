@@ -12,17 +12,12 @@ import pathlib
 import sys
 import time
 
+from hyq_mj._cli import Parser, fail
 from hyq_mj.diagnose.candidates import NAMES
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2
-        sys.stderr.write(f"{self.prog}: error: {message}\n")
-        raise SystemExit(2)
-
-
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m hyq_mj.diagnose", description=__doc__)
+    p = Parser(prog="python -m hyq_mj.diagnose", description=__doc__)
     p.add_argument("recording", nargs="+", help="a recording (CSV, NPZ, ROS bag; see hyq_mj.recordings), or several "
                                                 "(or a glob) for a campaign")
     p.add_argument("--out", help="a new (or empty) folder for diagnosis.json, report.html, model.json "
@@ -63,14 +58,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         recording = load(args.recording[0])
     except (ValueError, OSError) as error:
-        sys.stderr.write(f"{prog}: error: {' '.join(str(error).split())}\n")
-        return 2
+        return fail(prog, error)
     say = None if args.quiet else (lambda m: sys.stderr.write(f"  {m}\n"))
     try:
         result = diagnose(recording, options=Options(names=names), progress=say)
     except ValueError as error:
-        sys.stderr.write(f"{prog}: error: {' '.join(str(error).split())}\n")
-        return 2
+        return fail(prog, error)
     except KeyboardInterrupt:
         return 130
     out.mkdir(parents=True, exist_ok=True)
@@ -95,11 +88,9 @@ def _campaign(args: argparse.Namespace, out: pathlib.Path, names: tuple[str, ...
         option = ClusterOption(address=args.scheduler, workers=args.workers)
         result = run(args.recording, out, option=option, names=names, progress=say)
     except SweepError as error:
-        sys.stderr.write(f"{prog}: error: {' '.join(str(error).split())}\n")
-        return 2
+        return fail(prog, error)
     except TaskError as error:
-        sys.stderr.write(f"{prog}: error: {' '.join(str(error).split())}\n")
-        return 1
+        return fail(prog, error, 1)
     except KeyboardInterrupt:
         return 130
     verdicts: dict[str, int] = {}

@@ -31,21 +31,12 @@ from hyq_mj.compare.stuck import stuck_joints
 from hyq_mj.compare.windows import Windows
 from hyq_mj.diagnose.candidates import Candidate, applies, model
 from hyq_mj.engine.effects.base import Effect
-from hyq_mj.engine.effects.sensors import EncoderOffset
+from hyq_mj.engine.effects.sensors import encoder_offset
 from hyq_mj.engine.engine import Engine
 
 STEP = 0.05  # finite-difference step, in units of each parameter's typical scale
 MAX_EVALUATIONS = 12  # least-squares evaluations per fit (each one batched rollout with its Jacobian)
 PENALTY = 10.0  # a trial that the engine refuses or that blows up: this many times the first residual
-
-
-def _offset(effects: Sequence[Effect]) -> np.ndarray:
-    """(2,) the encoder offset of a model, rad."""
-    out = np.zeros(2)
-    for e in effects:
-        if isinstance(e, EncoderOffset):
-            out += np.asarray(e.offset)
-    return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -112,7 +103,7 @@ class Windowset:
         for m, r in enumerate(rows):
             # the start angles are the measured ones less the offset they were estimated under: the true ones lie
             # off by the difference
-            x[m * k : (m + 1) * k, 0:2] -= _offset(r) - np.asarray(self.offset)
+            x[m * k : (m + 1) * k, 0:2] -= encoder_offset(r) - np.asarray(self.offset)
         traj = simulate(engine, x, np.tile(self.spool, (len(rows), 1)), np.tile(self.spool_velocity, (len(rows), 1)),
                         np.tile(self.commands, (len(rows), 1, 1)))
         channels = self.replay.observations.from_trajectory(traj)[:, self.evaluated]
@@ -139,7 +130,7 @@ class Windowset:
         found = estimate.fit(obs, sub, x0, self.spool, self.spool_velocity,
                              lambda n: make_engine(base.scene, n, None, effects), prior=prior, fixed=fixed)
         starts = found[0] if isinstance(found, tuple) else found  # (StartStates, Trajectory) in compare's newer API
-        return dataclasses.replace(self, x=starts.x, offset=tuple(float(v) for v in _offset(effects)))
+        return dataclasses.replace(self, x=starts.x, offset=tuple(float(v) for v in encoder_offset(effects)))
 
     def residuals(self, predicted: np.ndarray) -> np.ndarray:
         """(..., K, n, C) noise-weighted residuals (measured minus predicted over sigma), 0 where unobserved."""
@@ -177,10 +168,10 @@ class Fit:
         return " + ".join(c.label for c in self.candidates)
 
 
-def window_cost(r2: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """(..., K) the per-window cost ``n_w log(1 + S_w / n_w)`` of squared noise-weighted residuals ``r2``
-    (..., K, n, C) with ``counts`` (K,) evaluated scalars per window."""
-    return counts * np.log1p(r2.sum(axis=(-2, -1)) / counts)
+def window_cost(sums: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """(..., K) the per-window cost ``n_w log(1 + S_w / n_w)`` of the windows' sums of squared noise-weighted
+    residuals ``sums`` (..., K), with ``counts`` (K,) evaluated scalars per window."""
+    return counts * np.log1p(sums / counts)
 
 
 def equivalent(cost: np.ndarray | float, n: int) -> float:
@@ -260,7 +251,7 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
         res, jac = evaluate(v)
         r = res.reshape(k, m_w)
         sw = np.sum(r * r, axis=1)
-        g = np.sqrt(counts * np.log1p(sw / counts))
+        g = np.sqrt(window_cost(sw, counts))
         dsw = 2.0 * np.einsum("km,kmp->kp", r, jac.reshape(k, m_w, -1))
         dl = dsw / (1.0 + sw / counts)[:, None]
         return g, dl / (2.0 * np.maximum(g, 1e-12))[:, None]

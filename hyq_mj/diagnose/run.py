@@ -19,7 +19,7 @@ import numpy as np
 
 from hyq_mj.compare.replay import Replay, replay
 from hyq_mj.diagnose.candidates import PRESSURE_ONLY, Candidate, applies, candidates
-from hyq_mj.diagnose.fit import STEP, Fit, Windowset, fit
+from hyq_mj.diagnose.fit import STEP, Fit, Windowset, fit, window_cost
 from hyq_mj.diagnose.select import Score, Thresholds, accept_pair, ranked, score, significant, verdict
 from hyq_mj.recordings.base import Recording
 
@@ -168,8 +168,8 @@ def screen(train: Windowset, cands: Sequence[Candidate], *,
     res = train.residuals(train.predict(rows)).reshape(len(rows), len(train), -1)
     counts = train.counts
 
-    def cost(r: np.ndarray) -> float:  # (K, m) residuals: the per-window cost of fit.window_cost
-        return float(np.sum(counts * np.log1p(np.sum(r * r, axis=1) / counts)))
+    def cost(r: np.ndarray) -> float:  # (K, m) residuals
+        return float(np.sum(window_cost(np.sum(r * r, axis=1), counts)))
 
     r0 = res[0]
     s0 = cost(r0)

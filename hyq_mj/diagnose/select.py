@@ -95,7 +95,7 @@ def score(held: Windowset, fits: Sequence[Fit], *, restarted: Sequence[Windowset
     r2 = held.residuals(predicted) ** 2  # (1 + F, K, n, C)
     valid = np.isfinite(held.observed)
     n = int(valid.sum())
-    total = [equivalent(c, n) for c in window_cost(r2, held.counts)]
+    total = [equivalent(c, n) for c in window_cost(r2.sum(axis=(2, 3)), held.counts)]
     channel = r2.sum(axis=(1, 2)) / np.maximum(valid.sum(axis=(0, 1)), 1)
     window = r2.sum(axis=(2, 3)) / np.maximum(valid.sum(axis=(1, 2)), 1)
     return [Score(fit=f, before=float(total[0]), after=float(total[i + 1]), n=n,

@@ -26,6 +26,20 @@ EFFECTS: dict[str, type[Effect]] = {cls.NAME: cls for cls in (
     PayloadMass, SpoolBandwidth, EncoderOffset, LuGre, SensorNoise, TurbulentLeakage, AirRelease)}
 
 
+def merged(records: Iterable[Effect]) -> tuple[Effect, ...]:
+    """One record per effect, in the order each first appears: records of one effect are combined, their changes
+    from the null value added (a payload of 0.1 kg and one of 2 kg give 2.1 kg)."""
+    out: dict[str, Effect] = {}
+    for r in records:
+        if r.NAME in out:
+            keys = type(r).keys(all_parameters=True)
+            a, b, null = out[r.NAME].vector(keys), r.vector(keys), type(r).null().vector(keys)
+            out[r.NAME] = out[r.NAME].with_vector(keys, a + b - null)
+        else:
+            out[r.NAME] = r
+    return tuple(out.values())
+
+
 def to_dict(effects: Iterable[Effect]) -> list[dict]:
     """JSON-ready ``[{"name", "parameters"}, ...]``."""
     return [e.as_dict() for e in effects]

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, ClassVar, Sequence
 
 import numpy as np
 
@@ -88,3 +88,12 @@ class SensorNoise(Effect):
             p = p + rng.normal(0.0, self.pressure_std, p.shape)
             ps = ps + rng.normal(0.0, self.pressure_std, ps.shape)
         return dataclasses.replace(trajectory, q=q, pressures=p, supply_pressure=ps)
+
+
+def encoder_offset(effects: Sequence[Effect]) -> np.ndarray:
+    """(2,) the encoder offset (hip, knee) of a model's records, rad (0 without an ``EncoderOffset``)."""
+    out = np.zeros(2)
+    for e in effects:
+        if isinstance(e, EncoderOffset):
+            out += np.asarray(e.offset)
+    return out
