@@ -21,7 +21,13 @@ def main() -> None:
     p.add_argument("--duration", type=float, default=20.0, help="seconds per recording (default 20)")
     p.add_argument("--seeds", default="1003", help="blind cases' seeds, comma-separated (default 1003)")
     args = p.parse_args()
-    for seed in [int(s) for s in args.seeds.split(",")]:
+    try:
+        seeds = [int(s) for s in args.seeds.split(",")]
+    except ValueError:
+        p.error(f"--seeds must be whole numbers separated by commas, got {args.seeds!r}")
+    if not args.duration > 0:
+        p.error(f"--duration must be a number of seconds > 0, got {args.duration}")
+    for seed in seeds:
         c = case(seed, duration=args.duration)
         recording = synthesise(c.synthesis)
         stages: list[tuple[float, str]] = []

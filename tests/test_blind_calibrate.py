@@ -52,6 +52,9 @@ def test_cli_refuses_reported_seeds_and_bad_files(tmp_path, capsys):
     bad.write_text("{")
     assert main([str(bad)]) == 2
     assert "r.json" in capsys.readouterr().err
+    bad.write_text(json.dumps([{"seed": 1, "scores": {}}]))
+    assert main([str(bad)]) == 2
+    assert "case 0 has no kind, truth, ranking" in capsys.readouterr().err
     good = tmp_path / "g.json"
     good.write_text(json.dumps([FOUND, WEAK, PAIR]))
     assert main([str(good)]) == 0

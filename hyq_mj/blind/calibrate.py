@@ -146,9 +146,16 @@ def main(argv: list[str] | None = None) -> int:
         except (OSError, ValueError) as error:
             sys.stderr.write(f"{p.prog}: error: {path}: {error}\n")
             return 2
-        if not isinstance(loaded, list) or not all(isinstance(c, dict) and "scores" in c for c in loaded):
+        needed = ("seed", "kind", "truth", "ranking", "scores")
+        if not isinstance(loaded, list) or not all(isinstance(c, dict) for c in loaded):
             sys.stderr.write(f"{p.prog}: error: {path}: not a blind run's results.json with per-candidate scores\n")
             return 2
+        for k, c in enumerate(loaded):
+            missing = [key for key in needed if key not in c]
+            if missing:
+                sys.stderr.write(f"{p.prog}: error: {path}: case {k} has no {', '.join(missing)}: not a blind run's "
+                                 "results.json with per-candidate scores\n")
+                return 2
         reported = [c["seed"] for c in loaded if c["seed"] >= 1000]
         if reported:
             sys.stderr.write(f"{p.prog}: error: {path}: seeds {reported[:3]}... are in the reported range (>= 1000); "
