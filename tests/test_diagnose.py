@@ -96,3 +96,29 @@ def test_a_parameters_std_covers_model_error_shared_within_windows() -> None:
     per_window = (jac.reshape(k, n * c, p) @ rng.normal(0.0, wander, (k, p, 1))).reshape(k, n, c)
     np.testing.assert_allclose(_std(white + per_window, jac, counts), wander / np.sqrt(k), rtol=0.5)
     assert np.all(wander / np.sqrt(k) > 3 * iid)  # what the Gauss-Newton std alone would have missed
+
+
+def test_profiled_start_states_judge_a_slower_spool_as_a_restart_would() -> None:
+    # from start states fitted under the nominal model the true spool looked no better than the nominal one (the
+    # starts absorbed the slower spool in the heads): the fit stopped near the nominal. The first-order profile
+    # of the start states judges it near what a restart under it gives
+    from hyq_mj.diagnose.fit import equivalent, window_cost
+
+    truth = (fx.SpoolBandwidth(frequency=(1.0, 0.65)),)
+    rec = synthesise(Synthesis(excitation="chirp", duration=2.0, effects=truth, seed=3, fine=False))
+    base = replay(rec)
+    plain = Windowset.of(base, np.arange(0, len(base.windows), 2))
+    profiled = plain.profiled(())
+    n = int(np.isfinite(plain.observed).sum())
+
+    def cost(r):
+        return equivalent(window_cost((r ** 2).sum(axis=(2, 3)), plain.counts)[0], n)
+
+    np.testing.assert_array_equal(profiled.judged([()]), plain.residuals(plain.predict([()])))
+    nominal = cost(plain.residuals(plain.predict([()])))
+    own = plain.restarted(truth)
+    restarted = cost(own.residuals(own.predict([truth])))
+    assert cost(plain.residuals(plain.predict([truth]))) > 0.5 * nominal  # measured 1.03x: the bias
+    assert cost(profiled.judged([truth])) < 0.05 * nominal  # measured 0.021x
+    assert cost(profiled.judged([truth])) < 10 * restarted  # measured 4x
+    assert profiled.restarted(truth).profile is None and profiled.subset([0]).profile.gain.shape[0] == 1

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -35,6 +35,9 @@ from hyq_mj.diagnose.candidates import Candidate, applies, model
 from hyq_mj.engine.effects.base import Effect
 from hyq_mj.engine.effects.sensors import encoder_offset
 from hyq_mj.engine.engine import Engine
+
+if TYPE_CHECKING:
+    from hyq_mj.diagnose.profile import Profile
 
 STEP = 0.05  # finite-difference step, in units of each parameter's typical scale
 MAX_EVALUATIONS = 12  # least-squares evaluations per fit (each one batched rollout with its Jacobian)
@@ -66,6 +69,7 @@ class Windowset:
     commands: np.ndarray
     evaluated: slice
     offset: tuple[float, float] = (0.0, 0.0)
+    profile: "Profile | None" = None
 
     @classmethod
     def of(cls, replay: Replay, index: Sequence[int]) -> "Windowset":
@@ -94,22 +98,56 @@ class Windowset:
         rows = np.asarray(rows, dtype=int)
         return dataclasses.replace(self, index=self.index[rows], observed=self.observed[rows], x=self.x[rows],
                                    spool=self.spool[rows], spool_velocity=self.spool_velocity[rows],
-                                   commands=self.commands[rows])
+                                   commands=self.commands[rows],
+                                   profile=None if self.profile is None else self.profile.subset(rows))
 
-    def predict(self, rows: Sequence[tuple[Effect, ...]]) -> np.ndarray:
-        """(R, K, n, C) the channels predicted for every window under each of the R models ``rows``."""
+    def channels(self, rows: Sequence[tuple[Effect, ...]], *, x: np.ndarray | None = None) -> np.ndarray:
+        """(R, K, S, C) every simulated step's channels (head, evaluated part, tail) of every window under each of
+        the R models ``rows``, from the start states ``x`` (R K, 9; default these windows' own, tiled)."""
         k = len(self)
         effects = [model_effects(r) for r in rows for _ in range(k)]
         engine = Engine(self.replay.scene, len(effects), params=self.replay_params(), effects=effects)
-        x = np.tile(self.x, (len(rows), 1))
+        x = np.tile(self.x, (len(rows), 1)) if x is None else np.array(x, dtype=float)
         for m, r in enumerate(rows):
             # the start angles are the measured ones less the offset they were estimated under: the true ones lie
             # off by the difference
             x[m * k : (m + 1) * k, 0:2] -= encoder_offset(r) - np.asarray(self.offset)
         traj = simulate(engine, x, np.tile(self.spool, (len(rows), 1)), np.tile(self.spool_velocity, (len(rows), 1)),
                         np.tile(self.commands, (len(rows), 1, 1)))
-        channels = self.replay.observations.from_trajectory(traj)[:, self.evaluated]
+        channels = self.replay.observations.from_trajectory(traj)
         return channels.reshape(len(rows), k, *channels.shape[1:])
+
+    def predict(self, rows: Sequence[tuple[Effect, ...]]) -> np.ndarray:
+        """(R, K, n, C) the channels predicted for every window under each of the R models ``rows``."""
+        return self.channels(rows)[:, :, self.evaluated]
+
+    def judged(self, rows: Sequence[tuple[Effect, ...]], *, common: bool = False) -> np.ndarray:
+        """(R, K, n, C) the noise-weighted residuals of the models ``rows`` (``residuals``); where these windows
+        carry a ``profile``, each window's residual is the smaller (in its sum of squares) of the plain one and
+        the one corrected to first order for the start states the model would be fitted (``diagnose.profile``:
+        far from the profile's model the linear step can overshoot, and the state fit keeps a step only where it
+        helps). With ``common`` every row of a window takes the branch its first row took (the rows of a
+        finite-difference Jacobian)."""
+        if self.profile is None:
+            return self.residuals(self.predict(rows))
+        channels = self.channels(rows)
+        plain = self.residuals(channels[:, :, self.evaluated])
+        corrected = self.profile.corrected(channels[:, :, : self.evaluated.start], plain)
+        better = np.sum(corrected ** 2, axis=(2, 3)) < np.sum(plain ** 2, axis=(2, 3))  # (R, K)
+        if common:
+            better = np.broadcast_to(better[:1], better.shape)
+        return np.where(better[:, :, None, None], corrected, plain)
+
+    def profiled(self, effects: Sequence[Effect]) -> "Windowset":
+        """These windows with the first-order profile of their start states (fitted under the model ``effects``),
+        which ``judged`` applies (``diagnose.profile``)."""
+        from hyq_mj.diagnose.profile import profile
+
+        base = self.replay
+        sub = Windows(starts=base.windows.starts[self.index], head=base.windows.head, length=base.windows.length,
+                      total=base.windows.total)
+        stuck = stuck_joints(base.observations.recording.q, sub, base.observations.floor.encoder.step)
+        return dataclasses.replace(self, profile=profile(self, tuple(effects), stuck))
 
     def replay_params(self) -> None:
         """The nominal parameters (the effects carry every change)."""
@@ -135,7 +173,8 @@ class Windowset:
         found = estimate.fit(obs, sub, x0, self.spool, self.spool_velocity,
                              lambda n: make_engine(base.scene, n, None, effects), prior=prior, fixed=fixed)
         starts = found[0] if isinstance(found, tuple) else found  # (StartStates, Trajectory) in compare's newer API
-        return dataclasses.replace(self, x=starts.x, offset=tuple(float(v) for v in encoder_offset(effects)))
+        return dataclasses.replace(self, x=starts.x, offset=tuple(float(v) for v in encoder_offset(effects)),
+                                   profile=None)
 
     def residuals(self, predicted: np.ndarray) -> np.ndarray:
         """(..., K, n, C) noise-weighted residuals (measured minus predicted over sigma), 0 where unobserved."""
@@ -264,8 +303,7 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
         trials = [v] + [v + h * (np.arange(v.size) == m) for m in range(v.size)]
         count[0] += 1
         try:
-            predicted = windows.predict([effects_of(t) for t in trials])
-            res = windows.residuals(predicted).reshape(len(trials), -1)
+            res = windows.judged([effects_of(t) for t in trials], common=True).reshape(len(trials), -1)
         except (ValueError, RuntimeError, ArithmeticError):
             size = windows.observed[..., 0].size * windows.observed.shape[-1]
             level = PENALTY * (np.sqrt(np.mean(first[0] ** 2)) if first else 1e3)

@@ -168,7 +168,7 @@ def screen(train: Windowset, cands: Sequence[Candidate], *,
                     continue
                 rows.append(trial)
                 owner.append((i, size == STEP, v))
-    res = train.residuals(train.predict(rows)).reshape(len(rows), len(train), -1)
+    res = train.judged(rows).reshape(len(rows), len(train), -1)
     counts = train.counts
 
     def cost(r: np.ndarray) -> float:  # (K, m) residuals
@@ -211,7 +211,7 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     if k.size < 2:
         raise ValueError(f"the recording is {recording.duration:.2f} s long: a diagnosis needs at least two replay "
                          "windows (about 0.75 s)")
-    train = Windowset.of(base, _spread(k[0::2], options.max_train))
+    train = Windowset.of(base, _spread(k[0::2], options.max_train)).profiled(())
     held = Windowset.of(base, _spread(k[1::2], options.max_held))
     say("screening")
     screened = screen(train.subset(_spread(np.arange(len(train)), MAX_SCREEN)), cands)
@@ -222,7 +222,7 @@ def diagnose(recording: Recording, *, options: Options = Options(),
         say(f"fitting {cands[i].label}")
         fits.append(fit(train, [cands[i]], start=[screened.starts[i]], max_evaluations=options.evaluations,
                         x_scale=1.0))
-    first_pass = ranked(score(held, fits))
+    first_pass = ranked(score(held.profiled(()), fits))
     refined: list[Score] = []
     held0 = held.restarted(())  # the nominal model judged from start states estimated as often as the others'
     starts: dict[str, Windowset] = {}
@@ -269,7 +269,8 @@ def _refit(train: Windowset, cands: Sequence[Candidate], values: Sequence[np.nda
     ``values`` when None), refit from ``values``; returns the fit and the restarted windows."""
     from hyq_mj.diagnose.candidates import model
 
-    own = train.restarted(model(zip(cands, values)) if effects is None else effects)
+    effects = model(zip(cands, values)) if effects is None else effects
+    own = train.restarted(effects).profiled(effects)
     again = fit(own, cands, start=values, max_evaluations=options.refit_evaluations)
     return again, own
 

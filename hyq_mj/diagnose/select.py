@@ -124,10 +124,10 @@ def score(held: Windowset, fits: Sequence[Fit], *, restarted: Sequence[Windowset
     """Every fit of ``fits`` judged on the held-out windows ``held`` (the nominal model and all fits one batch);
     with ``restarted``, fit i is judged from its own start states ``restarted[i]`` (the same windows)."""
     if restarted is None:
-        predicted = held.predict([()] + [f.effects for f in fits])
+        r2 = held.judged([()] + [f.effects for f in fits]) ** 2  # (1 + F, K, n, C)
     else:
         predicted = np.concatenate([held.predict([()])] + [w.predict([f.effects]) for w, f in zip(restarted, fits)])
-    r2 = held.residuals(predicted) ** 2  # (1 + F, K, n, C)
+        r2 = held.residuals(predicted) ** 2
     valid = np.isfinite(held.observed)
     n = int(valid.sum())
     total = [equivalent(c, n) for c in window_cost(r2.sum(axis=(2, 3)), held.counts)]
