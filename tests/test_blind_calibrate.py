@@ -70,7 +70,7 @@ def test_calibration_keeps_none_cases_none():
 
 def test_cli_refuses_reported_seeds_and_bad_files(tmp_path, capsys):
     bad = tmp_path / "r.json"
-    bad.write_text(json.dumps([dict(FOUND, seed=2000)]))
+    bad.write_text(json.dumps([dict(FOUND, seed=2100)]))
     assert main([str(bad)]) == 2
     assert "reported range" in capsys.readouterr().err
     bad.write_text("{")
@@ -99,9 +99,9 @@ def test_the_default_thresholds_are_what_the_stored_tuning_runs_give():
     import pathlib
 
     stored = sorted((pathlib.Path(__file__).parent.parent / "benchmarks" / "blind").glob("tuning-*.json"))
-    assert len(stored) == 4
+    assert len(stored) == 3
     cases = [c for path in stored for c in json.loads(path.read_text(encoding="utf-8"))]
-    assert len(cases) == 155 and max(c["seed"] for c in cases) < 2000
+    assert len(cases) == 115 and max(c["seed"] for c in cases) < 2100
     t, r = calibrate(cases)
     assert t == Thresholds()
-    assert r.none == (35, 35)
+    assert r.none == (28, 28)

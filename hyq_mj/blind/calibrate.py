@@ -1,7 +1,7 @@
 """Calibrating the verdict's thresholds on the blind benchmark's tuning cases.
 
 ``python -m hyq_mj.blind.calibrate RESULTS.json [...] [--none-rate R]`` reads the ``results.json`` of blind runs on
-tuning seeds (below ``REPORTED``, 2000), re-derives every case's verdict from the held-out scores it stored (each
+tuning seeds (below ``REPORTED``, 2100), re-derives every case's verdict from the held-out scores it stored (each
 candidate's and each pair's ``score``, ``left``, ``floor``, ``before``) under each set of thresholds of a grid, and
 prints the set that names the most hidden effects first, with a quarter weight each for finding both effects of
 two-effect cases, answering ``unexplained`` for outside-library effects and not naming wrong effects, while
@@ -9,6 +9,10 @@ answering ``none`` on at least ``R`` of the ``none`` cases (ties go to the stric
 ``select.first_finding``, ``select.verdict`` and ``select.accept_pair`` themselves, run on the stored numbers.
 Pairs were judged in the run only for its own first finding, so a grid point whose first finding differs from the
 run's has no pair to consider.
+
+Each candidate's own minimum comes from the ``none`` cases: a candidate that removes much of a well-modelled leg's
+model-form residual (on the walking cycles a softer oil imitates the LuGre bristles the static friction law lacks)
+is held to just above the largest gain it reached on them, plus a margin the grid chooses (``stricter_for``).
 """
 
 from __future__ import annotations
@@ -17,24 +21,51 @@ import argparse
 import dataclasses
 import itertools
 import json
+import math
 import pathlib
 import sys
 from typing import Iterable, Sequence
 
 from hyq_mj.diagnose.select import Thresholds, accept_pair, first_finding, verdict
 
-REPORTED = 2000
-"""Seeds from here on are the reported ones (seeds 1000-1099 were reported at one stop, then joined the tuning set)."""
-ABSORBING = "bulk_modulus"
-"""The candidate that also absorbs the ``none`` cases' model-form residual: it gets its own minimum (``stricter``)."""
+REPORTED = 2100
+"""Seeds from here on are the reported ones (seeds 1000-1099 and 2000-2099 were each reported at one stop, then
+joined the tuning set)."""
 GRID = {
     "minimum": (0.4, 0.5, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9),
-    "stricter": tuple(((ABSORBING, m),) for m in (0.7, 0.75, 0.8, 0.85, 0.9)),
+    "margin": (0.0, 0.02, 0.05, 0.1),
     "pair": (0.2, 0.3, 0.4, 0.5, 0.6, 0.7),
     "leftover": (0.2, 0.3, 0.4, 0.5, 0.6),
     "structure": (1e3, 1e4, 1e5, 1e6, 1e9),
 }
-"""The thresholds tried (``floor`` is held at its default)."""
+"""The thresholds tried (``floor`` is held at its default). ``margin`` sets the ``stricter`` minima
+(``stricter_for``)."""
+
+
+def absorbed(cases: Sequence[dict]) -> dict[str, float]:
+    """Per candidate effect, the largest held-out gain of a significant fit of it (score > 0) on the ``none`` cases:
+    how much of a well-modelled leg's model-form residual that candidate absorbs."""
+    out: dict[str, float] = {}
+    for c in cases:
+        if c["kind"] != "none":
+            continue
+        for label, s in c["scores"].items():
+            if " + " in label or "score" not in s or s["score"] <= 0 or s["before"] <= 0:
+                continue
+            name = label.split("[")[0]
+            out[name] = max(out.get(name, 0.0), (s["before"] - s["floor"]) / s["before"])
+    return out
+
+
+def stricter_for(gains: dict[str, float], minimum: float, margin: float) -> tuple[tuple[str, float], ...]:
+    """``Thresholds.stricter``: every candidate whose ``absorbed`` gain plus ``margin`` reaches ``minimum`` is held
+    to just above that (the next 0.01), in name order."""
+    out = []
+    for name, gain in sorted(gains.items()):
+        level = math.floor((gain + margin) * 100.0 + 1e-9) / 100.0 + 0.01
+        if level > minimum:
+            out.append((name, round(min(level, 1.0), 2)))
+    return tuple(out)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -115,12 +146,12 @@ def rates(cases: Sequence[dict], thresholds: Thresholds) -> Rates:
             if c["kind"] == "two":
                 both[1] += 1
                 both[0] += all(t in found for t in c["truth"])
-        elif c["kind"] == "none":
-            none[1] += 1
-            none[0] += answer == "none"
-        else:
-            outside[1] += 1
-            outside[0] += answer == "unexplained"
+        else:  # every name given to a none or an outside-library case is wrong
+            spurious[0] += len(found)
+            spurious[1] += len(found)
+            tally = none if c["kind"] == "none" else outside
+            tally[1] += 1
+            tally[0] += answer == ("none" if c["kind"] == "none" else "unexplained")
     return Rates(tuple(top1), tuple(both), tuple(none), tuple(outside), tuple(spurious))
 
 
@@ -130,17 +161,22 @@ def calibrate(cases: Sequence[dict], *, none_rate: float = 0.95,
     cases, plus the outside-library cases' ``unexplained`` rate, less the fraction of wrong names among the effects
     named), with ``none`` answered on at least ``none_rate`` of the ``none`` cases; ties to the stricter."""
     grid = GRID if grid is None else grid
-    names = list(grid)
+    names = [n for n in grid if n != "margin"]
+    gains = absorbed(cases)
     best_key, best = None, None
-    for values in itertools.product(*(grid[n] for n in names)):
-        t = dataclasses.replace(Thresholds(), **dict(zip(names, values)))
-        r = rates(cases, t)
-        admissible = Rates._f(r.none) >= none_rate
-        wrong = r.spurious[0] / r.spurious[1] if r.spurious[1] else 0.0
-        key = (admissible, Rates._f(r.top1) + 0.25 * (Rates._f(r.both) + Rates._f(r.outside) - wrong),
-               t.minimum, t.minimum_for(ABSORBING), t.pair, -t.leftover, t.structure)
-        if best_key is None or key > best_key:
-            best_key, best = key, (t, r)
+    for margin in grid.get("margin", (None,)):
+        for values in itertools.product(*(grid[n] for n in names)):
+            chosen = dict(zip(names, values))
+            if margin is not None:
+                chosen["stricter"] = stricter_for(gains, chosen.get("minimum", Thresholds().minimum), margin)
+            t = dataclasses.replace(Thresholds(), **chosen)
+            r = rates(cases, t)
+            admissible = Rates._f(r.none) >= none_rate
+            wrong = r.spurious[0] / r.spurious[1] if r.spurious[1] else 0.0
+            key = (admissible, Rates._f(r.top1) + 0.25 * (Rates._f(r.both) + Rates._f(r.outside) - wrong),
+                   t.minimum, -1.0 if margin is None else margin, t.pair, -t.leftover, t.structure)
+            if best_key is None or key > best_key:
+                best_key, best = key, (t, r)
     assert best is not None
     return best
 
@@ -178,7 +214,9 @@ def main(argv: list[str] | None = None) -> int:
         cases += loaded
     t, r = calibrate(cases, none_rate=args.none_rate)
     print(f"{len(cases)} tuning cases; default {rates(cases, Thresholds()).line()}")
-    print(f"chosen minimum={t.minimum} {ABSORBING}={t.minimum_for(ABSORBING)} pair={t.pair} leftover={t.leftover} "
+    print(f"largest gains on the none cases: {', '.join(f'{n} {g:.2f}' for n, g in sorted(absorbed(cases).items()))}")
+    stricter = ", ".join(f"{n} {m}" for n, m in t.stricter) or "none"
+    print(f"chosen minimum={t.minimum} stricter=({stricter}) pair={t.pair} leftover={t.leftover} "
           f"structure={t.structure:g}: {r.line()}")
     return 0
 

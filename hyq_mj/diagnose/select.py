@@ -50,12 +50,13 @@ class Thresholds:
         verdict would ignore: it is ``unexplained`` unless explained.
     """
 
-    minimum: float = 0.5
-    stricter: tuple[tuple[str, float], ...] = (("bulk_modulus", 0.85),)
+    minimum: float = 0.4
+    stricter: tuple[tuple[str, float], ...] = (("bulk_modulus", 0.83), ("encoder_offset", 0.55), ("friction", 0.52),
+                                               ("internal_leakage", 0.42))
     pair: float = 0.5
-    leftover: float = 0.3
+    leftover: float = 0.6
     floor: float = 4.0
-    structure: float = 1e5
+    structure: float = 1e6
 
     def __post_init__(self) -> None:
         for name in ("minimum", "pair", "leftover"):
