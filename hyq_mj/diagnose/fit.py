@@ -10,7 +10,9 @@ of squares of K per-window residuals ``sqrt(L_w)``, whose Jacobian follows from 
 ``scipy.optimize.least_squares`` (trust-region reflective, inside the
 parameters' bounds, scaled by their typical magnitudes) minimises it. Its Jacobian is a forward finite difference
 whose P columns are extra rows of the same engine batch as the residual: one batched rollout of (P + 1) x K rows
-per evaluation. Each parameter's std is the larger of two: the Gauss-Newton covariance ``s² (JᵀJ)⁻¹``, with ``s²``
+per evaluation. Every trial is judged from start states profiled out to first order (``Windowset.judged``,
+``diagnose.profile``): from start states fitted under the nominal model, a true parameter can look worse than the
+nominal one. Each parameter's std is the larger of two: the Gauss-Newton covariance ``s² (JᵀJ)⁻¹``, with ``s²``
 the residual variance and the sample count cut to the effective number of independent samples (the residuals of a
 hydraulic window are correlated in time: the lag-one autocorrelation ρ gives ``M (1 - ρ) / (1 + ρ)``), and the
 cluster-robust sandwich ``(JᵀJ)⁻¹ (Σ_w g_w g_wᵀ) (JᵀJ)⁻¹`` over the windows' scores ``g_w = J_wᵀ r_w`` (what a

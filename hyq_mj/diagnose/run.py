@@ -1,6 +1,8 @@
 """The diagnosis of one recording: replay, screen, fit, select (``diagnose(recording)``).
 
 1. The nominal multiple-shooting replay (``compare.replay``) gives the windows; even ones train, odd ones are held.
+   The screen, the fits and the first held-out ranking judge every trial from start states profiled to first order
+   (``Windowset.profiled``, ``diagnose.profile``).
 2. ``screen``: every candidate probed on both sides of its null value at ``PROBES`` typical scales and one
    Gauss-Newton step, all rows of one batch; the best ``fit_top`` are fitted, each from its best probe.
 3. The best ``refine_top`` fits are refitted from start states re-estimated under them and judged from their own.

@@ -31,12 +31,13 @@ from hyq_mj.diagnose.fit import Fit, Windowset, equivalent, window_cost
 
 @dataclasses.dataclass(frozen=True)
 class Thresholds:
-    """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on 155 tuning cases (seeds
-    0-39; ``none`` cases 500-509; outside-library cases 600-604; seeds 1000-1099, reported once and then tuned on;
-    35 ``none``, 22 outside, 98 with effects): every ``none`` case ``none``, top-1 54 %, both effects 33 %, outside
-    ``unexplained`` 36 %, 8 % of the names wrong. A bulk-modulus fit removes up to 0.82 of what the ``none`` walking
-    cycles leave (LuGre bristles resolved at the finer step, which the static friction law lacks; no other
-    candidate passes 0.47 on a ``none`` case), so it is held to 0.85 while every other candidate needs 0.5.
+    """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on 115 tuning cases rerun on
+    the profiled fit (seeds 2000-2099, reported once and then tuned on; ``none`` cases 500-509; outside-library
+    cases 600-604; 28 ``none``, 18 outside, 69 with effects): every ``none`` case ``none``, top-1 72 %, both effects
+    33 %, outside ``unexplained`` 6 %, 26 % of the names wrong. Each candidate that removed much of a ``none``
+    case's residual (model-form: LuGre bristles resolved at the finer step, which the static friction law lacks) is
+    held to just above its largest such gain plus 0.02: a bulk modulus removed up to 0.80 of a ``none`` walking
+    cycle's residual, an encoder offset 0.52, friction 0.49, an internal leak 0.40.
 
     Attributes:
       minimum: the least held-out gain (fraction of the nominal residual removed) that counts as a finding.
