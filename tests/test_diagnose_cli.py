@@ -11,6 +11,7 @@ import pytest
 from hyq_mj.blind import __main__ as blind_cli
 from hyq_mj.blind.synth import Synthesis, synthesise, write_csv
 from hyq_mj.diagnose import __main__ as cli
+from hyq_mj.diagnose.select import Thresholds
 from hyq_mj.engine import effects as fx
 
 KEYS = {"verdict", "effects", "candidates", "noise_floor", "unexplained", "recording", "elapsed_s"}
@@ -61,7 +62,8 @@ def test_a_run_writes_the_reports_and_a_model_the_simulator_loads(capsys, tmp_pa
     assert EFFECT_KEYS <= set(data["effects"][0])
     assert data["effects"][0]["name"] == "external_leakage" and data["effects"][0]["joints"] == ["knee"]
     named = [c for c in data["candidates"] if c["label"] == data["effects"][0]["label"]][0]
-    assert named["finding"] is True and named["gain"] >= named["minimum"] == 0.5  # each candidate's own minimum
+    own = Thresholds().minimum_for(named["label"])  # each candidate's own minimum
+    assert named["finding"] is True and named["gain"] >= named["minimum"] == own
     page = (out / "report.html").read_text(encoding="utf-8")
     assert "Verdict: found" in page and page.count("data:image/png;base64,") == 3
     effects = fx.load(out / "model.json")
