@@ -89,8 +89,11 @@ def test_ctrl_c_during_the_video_keeps_the_results_and_drops_the_unfinished_vide
 
 def test_ctrl_c_stops_a_real_run_cleanly(tmp_path):
     out = tmp_path / "out"
+    # a run started from a background job inherits SIGINT ignored, and Python then installs no KeyboardInterrupt:
+    # the child gets the default disposition a user's terminal gives it
     child = subprocess.Popen([sys.executable, "-m", "hyq_mj.run", "--cycles", "40", "--out", str(out), "--quiet"],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_clean_env())
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_clean_env(),
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 60
         while not out.exists() and time.monotonic() < deadline and child.poll() is None:
