@@ -145,11 +145,22 @@ class Windowset:
         which ``judged`` applies (``diagnose.profile``)."""
         from hyq_mj.diagnose.profile import profile
 
-        base = self.replay
-        sub = Windows(starts=base.windows.starts[self.index], head=base.windows.head, length=base.windows.length,
-                      total=base.windows.total)
-        stuck = stuck_joints(base.observations.recording.q, sub, base.observations.floor.encoder.step)
-        return dataclasses.replace(self, profile=profile(self, tuple(effects), stuck))
+        return dataclasses.replace(self, profile=profile(self, tuple(effects), self.held_states()))
+
+    def windows(self) -> Windows:
+        """These windows as the replay's ``Windows`` (their starts, head and length)."""
+        wins = self.replay.windows
+        return Windows(starts=wins.starts[self.index], head=wins.head, length=wins.length, total=wins.total)
+
+    def held_states(self) -> np.ndarray:
+        """(K, 9) the start-state columns a state fit holds: the angle and velocity of a joint that sits on one
+        encoder level through the head (``compare.stuck.stuck_joints``)."""
+        obs = self.replay.observations
+        stuck = stuck_joints(obs.recording.q, self.windows(), obs.floor.encoder.step)
+        fixed = np.zeros((len(self), 9), dtype=bool)
+        for j in range(2):
+            fixed[:, j] = fixed[:, 2 + j] = stuck[:, j]
+        return fixed
 
     def replay_params(self) -> None:
         """The nominal parameters (the effects carry every change)."""
@@ -160,20 +171,16 @@ class Windowset:
         free initial states fitted to each window's head, ``compare.estimate.fit``, from the current ones): a start
         fitted under the nominal model absorbs part of a missing effect, so every model is judged from its own."""
         base = self.replay
-        obs, wins = base.observations, base.windows
-        sub = Windows(starts=wins.starts[self.index], head=wins.head, length=wins.length, total=wins.total)
-        fixed = np.zeros((len(self), 9), dtype=bool)
-        stuck = stuck_joints(obs.recording.q, sub, obs.floor.encoder.step)
+        obs = base.observations
         effects = tuple(effects)
         x0 = self.x.copy()
         # the current angles were estimated under ``self.offset``: under ``effects`` they lie off by the difference
         # (a stuck joint's angle is held, so it must start right)
         x0[:, 0:2] -= encoder_offset(effects) - np.asarray(self.offset)
-        for j in range(2):
-            fixed[:, j] = fixed[:, 2 + j] = stuck[:, j]
         prior = None if obs.has_pressures else self.x[:, 4:8]
-        found = estimate.fit(obs, sub, x0, self.spool, self.spool_velocity,
-                             lambda n: make_engine(base.scene, n, None, effects), prior=prior, fixed=fixed)
+        found = estimate.fit(obs, self.windows(), x0, self.spool, self.spool_velocity,
+                             lambda n: make_engine(base.scene, n, None, effects), prior=prior,
+                             fixed=self.held_states())
         starts = found[0] if isinstance(found, tuple) else found  # (StartStates, Trajectory) in compare's newer API
         return dataclasses.replace(self, x=starts.x, offset=tuple(float(v) for v in encoder_offset(effects)),
                                    profile=None)

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 
 from hyq_mj.compare.estimate import PRIOR_PRESSURE, STEPS
+from hyq_mj.compare.simulate import STATE
 from hyq_mj.engine.effects.base import Effect
 
 if TYPE_CHECKING:
@@ -62,9 +63,9 @@ class Profile:
         return residuals + np.einsum("kmf,rkf->rkm", self.lift, dx).reshape(residuals.shape)
 
 
-def profile(windows: "Windowset", effects: Sequence[Effect], stuck: np.ndarray) -> Profile:
-    """The ``Profile`` of ``windows`` (start states fitted under the model ``effects``); ``stuck`` (K, 2) marks the
-    joints whose angle and velocity the state fit held."""
+def profile(windows: "Windowset", effects: Sequence[Effect], fixed: np.ndarray) -> Profile:
+    """The ``Profile`` of ``windows`` (start states fitted under the model ``effects``); ``fixed`` (K, 9) marks the
+    start-state columns the state fit held (``Windowset.held_states``)."""
     obs = windows.replay.observations
     base = windows.replay.windows
     k, free = len(windows), list(FREE)
@@ -85,20 +86,19 @@ def profile(windows: "Windowset", effects: Sequence[Effect], stuck: np.ndarray) 
     j_eval = -np.where(valid[None], (evaluated[1:] - evaluated[:1]) / obs.sigma, 0.0).reshape(len(free), k, -1)
     j_eval = j_eval / steps[:, None, None]
     j_head, j_eval = j_head.transpose(1, 2, 0), j_eval.transpose(1, 2, 0)  # (K, M, F)
-    held = np.zeros((k, len(free)), dtype=bool)
-    for j in range(2):
-        held[:, j] = held[:, 2 + j] = stuck[:, j]
+    held = np.asarray(fixed, dtype=bool)[:, free]
     j_head = j_head * ~held[:, None, :]
     j_eval = j_eval * ~held[:, None, :]
     normal = np.einsum("kmi,kmj->kij", j_head, j_head)
     # the start sample anchors the angles (and the pressures where measured) to their measurement; an unmeasured
     # pressure has its prior instead
     start = obs.weight[at[:, 0] - 1] / obs.sigma  # (K, C)
-    for col, name in enumerate(("q_hip", "q_knee", None, None, "p_hip_A", "p_hip_B", "p_knee_A", "p_knee_B")):
+    for m, col in enumerate(free):
+        name = STATE[col]
         if name in obs.names:
-            normal[:, col, col] += start[:, obs.names.index(name)] ** 2
-        elif col >= 4:
-            normal[:, col, col] += 1.0 / PRIOR_PRESSURE ** 2
+            normal[:, m, m] += start[:, obs.names.index(name)] ** 2
+        elif name.startswith("p_"):
+            normal[:, m, m] += 1.0 / PRIOR_PRESSURE ** 2
     normal = normal * ~held[:, None, :] * ~held[:, :, None]
     diag = np.einsum("kii->ki", normal)
     normal = normal + (DAMPING * diag + (diag == 0))[:, :, None] * np.eye(len(free))
