@@ -6,7 +6,8 @@ import json
 
 import pytest
 
-from hyq_mj.blind.calibrate import calibrate, main, rates, rederive
+from hyq_mj.blind.calibrate import (calibrate, explained, main, partners_for, rates, rederive, spurious,
+                                   tighter_for)
 from hyq_mj.diagnose.select import Thresholds
 
 
@@ -28,13 +29,13 @@ PAIR = _case("two", ["friction[knee]", "bulk_modulus"],
 
 
 def test_rederive_follows_select():
-    t = Thresholds(minimum=0.6, stricter=(), pair=0.3, leftover=0.3, floor=4.0, structure=1e4)
+    t = Thresholds(minimum=0.6, partners=(), tighter=(), stricter=(), pair=0.3, leftover=0.3, floor=4.0, structure=1e4)
     assert rederive(FOUND, t) == ("found", ("friction[knee]",))
     assert rederive(WEAK, t) == ("none", ())
     assert rederive(PAIR, t) == ("found", ("friction[knee]", "bulk_modulus"))
     assert rederive(PAIR, Thresholds(pair=0.7)) == ("found", ("friction[knee]",))  # the pair removes 60 % of the rest
     assert rederive(PAIR, Thresholds(pair=0.7, leftover=0.1)) == ("unexplained", ())  # the single leaves 20 %
-    loose = Thresholds(minimum=0.5, leftover=0.2, stricter=())
+    loose = Thresholds(minimum=0.5, leftover=0.2, stricter=(), partners=(), tighter=())
     assert rederive(WEAK, loose) == ("unexplained", ())  # significant, but leaves 45 %
     assert rederive(WEAK, dataclasses.replace(loose, leftover=0.5)) == ("found", ("bulk_modulus",))
     strict = dataclasses.replace(loose, leftover=0.5, stricter=(("bulk_modulus", 0.9),))
@@ -45,7 +46,7 @@ def test_a_stricter_candidate_does_not_hide_a_finding_below_it():
     both = _case("one", ["friction[knee]"], {"bulk_modulus": _s(9000.0, 100.0, 15.0),
                                               "friction[knee]": _s(5000.0, 100.0, 30.0)},
                  ["bulk_modulus", "friction[knee]"])
-    loose = Thresholds(minimum=0.6, leftover=0.4, stricter=())
+    loose = Thresholds(minimum=0.6, leftover=0.4, stricter=(), partners=(), tighter=())
     assert rederive(both, loose) == ("found", ("bulk_modulus",))
     strict = dataclasses.replace(loose, stricter=(("bulk_modulus", 0.9),))
     assert strict.minimum_for("bulk_modulus") == 0.9 and strict.minimum_for("friction[knee]") == 0.6
@@ -54,7 +55,8 @@ def test_a_stricter_candidate_does_not_hide_a_finding_below_it():
 
 
 @pytest.mark.parametrize("kwargs", [dict(minimum=1.5), dict(leftover=-0.1), dict(structure=0.0),
-                                    dict(stricter=(("bulk_modulus", 2.0),)), dict(stricter=("bulk_modulus",))])
+                                    dict(stricter=(("bulk_modulus", 2.0),)), dict(stricter=("bulk_modulus",)),
+                                    dict(partners=(("friction", -0.1),)), dict(tighter=(("friction", "0.2"),))])
 def test_thresholds_refuse_values_out_of_range(kwargs):
     with pytest.raises(ValueError, match="Thresholds"):
         Thresholds(**kwargs)
@@ -64,13 +66,13 @@ def test_calibration_keeps_none_cases_none():
     t, r = calibrate([FOUND, WEAK, PAIR], none_rate=1.0)
     assert r.none == (1, 1)
     assert r.top1 == (2, 2)
-    assert t.minimum > 0.55
+    assert t.minimum_for("bulk_modulus") > 0.55  # WEAK's bulk modulus removes 0.55 of a none case's residual
     assert rates([FOUND, WEAK, PAIR], t) == r
 
 
 def test_cli_refuses_reported_seeds_and_bad_files(tmp_path, capsys):
     bad = tmp_path / "r.json"
-    bad.write_text(json.dumps([dict(FOUND, seed=2100)]))
+    bad.write_text(json.dumps([dict(FOUND, seed=2200)]))
     assert main([str(bad)]) == 2
     assert "reported range" in capsys.readouterr().err
     bad.write_text("{")
@@ -87,7 +89,7 @@ def test_cli_refuses_reported_seeds_and_bad_files(tmp_path, capsys):
 
 def test_a_stricter_partner_needs_its_own_minimum_of_what_the_first_left():
     # PAIR: the bulk modulus removes 60 % of what the friction left
-    loose = Thresholds(minimum=0.6, pair=0.5, leftover=0.3, stricter=())
+    loose = Thresholds(minimum=0.6, pair=0.5, leftover=0.3, stricter=(), partners=(), tighter=())
     assert rederive(PAIR, loose) == ("found", ("friction[knee]", "bulk_modulus"))
     strict = dataclasses.replace(loose, stricter=(("bulk_modulus", 0.9),))
     assert strict.pair_for("bulk_modulus") == 0.9 and strict.pair_for("friction[hip]") == 0.5
@@ -99,9 +101,40 @@ def test_the_default_thresholds_are_what_the_stored_tuning_runs_give():
     import pathlib
 
     stored = sorted((pathlib.Path(__file__).parent.parent / "benchmarks" / "blind").glob("tuning-*.json"))
-    assert len(stored) == 3
+    assert len(stored) == 4
     cases = [c for path in stored for c in json.loads(path.read_text(encoding="utf-8"))]
-    assert len(cases) == 115 and max(c["seed"] for c in cases) < 2100
+    assert len(cases) == 215 and max(c["seed"] for c in cases) < 2200
     t, r = calibrate(cases)
     assert t == Thresholds()
-    assert r.none == (28, 28)
+    assert r.none == (45, 45)
+
+
+def test_a_second_effect_that_absorbs_what_a_right_finding_leaves_needs_more():
+    # a one-effect case found first, whose friction partner (not hidden) removed 60 % of what it left: a friction
+    # partner is then held to 0.61 + margin, and PAIR's (which removes 60 %) is no longer accepted
+    spur = _case("one", ["payload_mass"], {"payload_mass": _s(5000.0, 100.0, 10.0),
+                                           "payload_mass + bulk_modulus": _s(6000.0, 100.0, 4.0)},
+                 ["payload_mass"])
+    assert spurious([spur]) == pytest.approx({"bulk_modulus": 0.6})
+    table = partners_for(spurious([spur]), 0.5, 0.0)
+    assert table == (("bulk_modulus", 0.61),)
+    t = Thresholds(minimum=0.6, pair=0.5, leftover=0.3, stricter=(), partners=table)
+    assert t.pair_for("bulk_modulus") == 0.61 and t.pair_for("friction[hip]") == 0.5
+    assert rederive(PAIR, dataclasses.replace(t, partners=())) == ("found", ("friction[knee]", "bulk_modulus"))
+    assert rederive(PAIR, t) == ("found", ("friction[knee]",))
+    assert partners_for(spurious([spur]), 0.7, 0.0) == ()  # below pair: no entry
+
+
+def test_a_finding_that_leaves_more_than_its_candidate_did_when_hidden_is_unexplained():
+    # FOUND: the hidden friction, found first, left 5 %; twice that is friction's own leftover
+    assert explained([FOUND, WEAK, PAIR]) == pytest.approx({"friction": 0.05})
+    table = tighter_for(explained([FOUND]), 0.6, 2.0)
+    assert table == (("friction", 0.11),)
+    t = Thresholds(minimum=0.5, leftover=0.6, stricter=(), tighter=table)
+    assert t.leftover_for("friction[knee]") == 0.11 and t.leftover_for("bulk_modulus") == 0.6
+    assert t.leftover_for("friction[knee] + bulk_modulus") == 0.6  # a pair: the loosest of its effects'
+    play = _case("outside", ["valve_hysteresis"], {"friction[knee]": _s(5000.0, 100.0, 40.0)}, ["friction[knee]"])
+    assert rederive(play, dataclasses.replace(t, tighter=())) == ("found", ("friction[knee]",))
+    assert rederive(play, t) == ("unexplained", ())
+    assert rederive(FOUND, t) == ("found", ("friction[knee]",))
+    assert tighter_for(explained([FOUND]), 0.1, 2.0) == ()  # at or above leftover: no entry

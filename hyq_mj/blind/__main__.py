@@ -5,8 +5,8 @@ the blind benchmark.
 The cases run one after the other in this process by default; with ``--scheduler`` (a running Dask cluster) or
 ``--workers N`` (an embedded cluster of N processes) each case is one task there (``hyq_mj.sweep.cluster``).
 
-Seeds below 2100 are the tuning range (the thresholds were looked at on them: 1000-1099 and 2000-2099 were each
-reported once, then joined it); the default ``--seed 2100`` reports on cases the thresholds never saw.
+Seeds below 2200 are the tuning range (the thresholds were looked at on them: 1000-1099, 2000-2099 and 2100-2199
+were each reported once, then joined it); the default ``--seed 2200`` reports on cases the thresholds never saw.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 def main(argv: list[str] | None = None) -> int:
     p = Parser(prog="python -m hyq_mj.blind", description=__doc__)
     p.add_argument("--cases", type=int, default=10, help="number of cases (default 10)")
-    p.add_argument("--seed", type=int, default=2100, help="first case's seed (default 2100: the reported range)")
+    p.add_argument("--seed", type=int, default=2200, help="first case's seed (default 2200: the reported range)")
     p.add_argument("--duration", type=float, default=4.0, help="seconds per recording (default 4)")
     p.add_argument("--kinds", default="one,two,none,outside",
                    help="the kinds of case to draw, comma-separated (default all: one,two,none,outside)")

@@ -1,7 +1,7 @@
 """Calibrating the verdict's thresholds on the blind benchmark's tuning cases.
 
 ``python -m hyq_mj.blind.calibrate RESULTS.json [...] [--none-rate R]`` reads the ``results.json`` of blind runs on
-tuning seeds (below ``REPORTED``, 2100), re-derives every case's verdict from the held-out scores it stored (each
+tuning seeds (below ``REPORTED``, 2200), re-derives every case's verdict from the held-out scores it stored (each
 candidate's and each pair's ``score``, ``left``, ``floor``, ``before``) under each set of thresholds of a grid, and
 prints the set that names the most hidden effects first, with a quarter weight each for finding both effects of
 two-effect cases, answering ``unexplained`` for outside-library effects and not naming wrong effects, while
@@ -13,6 +13,10 @@ run's has no pair to consider.
 Each candidate's own minimum comes from the ``none`` cases: a candidate that removes much of a well-modelled leg's
 model-form residual (on the walking cycles a softer oil imitates the LuGre bristles the static friction law lacks)
 is held to just above the largest gain it reached on them, plus a margin the grid chooses (``stricter_for``).
+Likewise from the one-effect cases: a second effect of a candidate that removed much of what a right first finding
+left (where it was not hidden) needs more than that (``partners_for``), and a finding of a candidate that left little
+when it was the hidden effect must leave little to explain the residual (``tighter_for``): a valve overlap that
+leaves half the residual has fitted something the library lacks.
 """
 
 from __future__ import annotations
@@ -28,18 +32,23 @@ from typing import Iterable, Sequence
 
 from hyq_mj.diagnose.select import Thresholds, accept_pair, first_finding, verdict
 
-REPORTED = 2100
-"""Seeds from here on are the reported ones (seeds 1000-1099 and 2000-2099 were each reported at one stop, then
-joined the tuning set)."""
+REPORTED = 2200
+"""Seeds from here on are the reported ones (seeds 1000-1099, 2000-2099 and 2100-2199 were each reported at one stop,
+then joined the tuning set)."""
 GRID = {
-    "minimum": (0.4, 0.5, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9),
-    "margin": (0.0, 0.02, 0.05, 0.1),
-    "pair": (0.2, 0.3, 0.4, 0.5, 0.6, 0.7),
-    "leftover": (0.2, 0.3, 0.4, 0.5, 0.6),
-    "structure": (1e3, 1e4, 1e5, 1e6, 1e9),
+    "minimum": (0.2, 0.3, 0.4, 0.5, 0.6),
+    "margin": (0.0, 0.02, 0.05),
+    "pair": (0.3, 0.4, 0.5, 0.6),
+    "leftover": (0.4, 0.5, 0.6),
+    "structure": (1e5, 1e6, 1e9),
+    "partner_margin": (None, 0.0, 0.05, 0.1),
+    "leftover_factor": (None, 2.0, 3.0),
 }
 """The thresholds tried (``floor`` is held at its default). ``margin`` sets the ``stricter`` minima
-(``stricter_for``)."""
+(``stricter_for``), ``partner_margin`` the ``partners`` minima (``partners_for``) and ``leftover_factor`` the
+``tighter`` leftovers (``tighter_for``; a factor, not a margin: a candidate's few right findings leave fractions
+from 0.01 to 0.4, and the largest of a handful underestimates the next one's); None leaves those out."""
+MARGINS = ("margin", "partner_margin", "leftover_factor")
 
 
 def absorbed(cases: Sequence[dict]) -> dict[str, float]:
@@ -66,6 +75,60 @@ def stricter_for(gains: dict[str, float], minimum: float, margin: float) -> tupl
         if level > minimum:
             out.append((name, round(min(level, 1.0), 2)))
     return tuple(out)
+
+
+def _level(value: float) -> float:
+    """``value`` rounded up to the next 0.01 above it, at most 1."""
+    return round(min(math.floor(value * 100.0 + 1e-9) / 100.0 + 0.01, 1.0), 2)
+
+
+def _right_first(c: dict) -> str | None:
+    """The label of a one-effect case's hidden effect where the run ranked it first, else None."""
+    return c["ranking"][0] if c["kind"] == "one" and c["ranking"] and c["ranking"][0] in c["truth"] else None
+
+
+def spurious(cases: Sequence[dict]) -> dict[str, float]:
+    """Per candidate effect, the largest further gain (fraction of what the first finding left) of a pair in which
+    it was the second effect of a one-effect case whose hidden effect was found first: how much of what a right
+    finding leaves that candidate absorbs."""
+    out: dict[str, float] = {}
+    for c in cases:
+        first = _right_first(c)
+        if first is None or "floor" not in c["scores"].get(first, {}):
+            continue
+        left = c["scores"][first]["floor"]
+        for label, s in c["scores"].items():
+            if not label.startswith(first + " + ") or "floor" not in s or left <= 0:
+                continue
+            name = label.split(" + ")[1].split("[")[0]
+            out[name] = max(out.get(name, 0.0), (left - s["floor"]) / left)
+    return out
+
+
+def explained(cases: Sequence[dict]) -> dict[str, float]:
+    """Per candidate effect, the largest fraction of the nominal residual its fit left on a one-effect case whose
+    hidden effect it was and was ranked first."""
+    out: dict[str, float] = {}
+    for c in cases:
+        first = _right_first(c)
+        s = c["scores"].get(first, {}) if first is not None else {}
+        if "floor" not in s or s["before"] <= 0:
+            continue
+        name = first.split("[")[0]
+        out[name] = max(out.get(name, 0.0), s["floor"] / s["before"])
+    return out
+
+
+def partners_for(gains: dict[str, float], pair: float, margin: float) -> tuple[tuple[str, float], ...]:
+    """``Thresholds.partners``: every candidate whose ``spurious`` further gain plus ``margin`` reaches ``pair``,
+    held to just above that, in name order."""
+    return tuple((n, _level(g + margin)) for n, g in sorted(gains.items()) if _level(g + margin) > pair)
+
+
+def tighter_for(lefts: dict[str, float], leftover: float, factor: float) -> tuple[tuple[str, float], ...]:
+    """``Thresholds.tighter``: every candidate whose ``explained`` leftover times ``factor`` stays below
+    ``leftover``, allowed just above that, in name order."""
+    return tuple((n, _level(v * factor)) for n, v in sorted(lefts.items()) if _level(v * factor) < leftover)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -161,20 +224,27 @@ def calibrate(cases: Sequence[dict], *, none_rate: float = 0.95,
     cases, plus the outside-library cases' ``unexplained`` rate, less the fraction of wrong names among the effects
     named), with ``none`` answered on at least ``none_rate`` of the ``none`` cases; ties to the stricter."""
     grid = GRID if grid is None else grid
-    names = [n for n in grid if n != "margin"]
-    gains = absorbed(cases)
+    names = [n for n in grid if n not in MARGINS]
+    gains, extra, lefts = absorbed(cases), spurious(cases), explained(cases)
+    default = Thresholds()
     best_key, best = None, None
-    for margin in grid.get("margin", (None,)):
+    for margins in itertools.product(*(grid.get(m, (None,)) for m in MARGINS)):
+        margin, partner, tight = margins
         for values in itertools.product(*(grid[n] for n in names)):
             chosen = dict(zip(names, values))
             if margin is not None:
-                chosen["stricter"] = stricter_for(gains, chosen.get("minimum", Thresholds().minimum), margin)
-            t = dataclasses.replace(Thresholds(), **chosen)
+                chosen["stricter"] = stricter_for(gains, chosen.get("minimum", default.minimum), margin)
+            chosen["partners"] = () if partner is None else partners_for(extra, chosen.get("pair", default.pair),
+                                                                         partner)
+            chosen["tighter"] = () if tight is None else tighter_for(lefts, chosen.get("leftover", default.leftover),
+                                                                     tight)
+            t = dataclasses.replace(default, **chosen)
             r = rates(cases, t)
             admissible = Rates._f(r.none) >= none_rate
             wrong = r.spurious[0] / r.spurious[1] if r.spurious[1] else 0.0
             key = (admissible, Rates._f(r.top1) + 0.25 * (Rates._f(r.both) + Rates._f(r.outside) - wrong),
-                   t.minimum, -1.0 if margin is None else margin, t.pair, -t.leftover, t.structure)
+                   t.minimum, -1.0 if margin is None else margin, t.pair, -t.leftover, t.structure,
+                   -1.0 if partner is None else partner, -(1.0 if tight is None else tight))
             if best_key is None or key > best_key:
                 best_key, best = key, (t, r)
     assert best is not None
@@ -215,9 +285,16 @@ def main(argv: list[str] | None = None) -> int:
     t, r = calibrate(cases, none_rate=args.none_rate)
     print(f"{len(cases)} tuning cases; default {rates(cases, Thresholds()).line()}")
     print(f"largest gains on the none cases: {', '.join(f'{n} {g:.2f}' for n, g in sorted(absorbed(cases).items()))}")
-    stricter = ", ".join(f"{n} {m}" for n, m in t.stricter) or "none"
-    print(f"chosen minimum={t.minimum} stricter=({stricter}) pair={t.pair} leftover={t.leftover} "
-          f"structure={t.structure:g}: {r.line()}")
+    print(f"largest further gains of a wrong second effect: "
+          f"{', '.join(f'{n} {g:.2f}' for n, g in sorted(spurious(cases).items()))}")
+    print(f"largest leftovers of a right finding: "
+          f"{', '.join(f'{n} {g:.2f}' for n, g in sorted(explained(cases).items()))}")
+
+    def table(entries) -> str:
+        return ", ".join(f"{n} {m}" for n, m in entries) or "none"
+
+    print(f"chosen minimum={t.minimum} stricter=({table(t.stricter)}) pair={t.pair} partners=({table(t.partners)}) "
+          f"leftover={t.leftover} tighter=({table(t.tighter)}) structure={t.structure:g}: {r.line()}")
     return 0
 
 

@@ -31,13 +31,18 @@ from hyq_mj.diagnose.fit import Fit, Windowset, equivalent, window_cost
 
 @dataclasses.dataclass(frozen=True)
 class Thresholds:
-    """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on 115 tuning cases rerun on
-    the profiled fit (seeds 2000-2099, reported once and then tuned on; ``none`` cases 500-509; outside-library
-    cases 600-604; 28 ``none``, 18 outside, 69 with effects): every ``none`` case ``none``, top-1 72 %, both effects
-    33 %, outside ``unexplained`` 6 %, 26 % of the names wrong. Each candidate that removed much of a ``none``
-    case's residual (model-form: LuGre bristles resolved at the finer step, which the static friction law lacks) is
-    held to just above its largest such gain plus 0.02: a bulk modulus removed up to 0.80 of a ``none`` walking
-    cycle's residual, an encoder offset 0.52, friction 0.49, an internal leak 0.40.
+    """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on 215 tuning cases (seeds
+2000-2199, each hundred reported once and then tuned on; ``none`` cases 500-509; outside-library cases 600-604: 45
+``none``, 27 outside, 143 with effects): every ``none`` case ``none``, top-1 73 %, both effects 32 %, outside
+``unexplained`` 44 %, 7 % of the names wrong. Each per-candidate table comes from those cases:
+
+    - ``stricter``: a candidate that removed much of a ``none`` case's residual (model-form: LuGre bristles
+      resolved at the finer step, which the static friction law lacks) is held to just above its largest such gain
+      plus 0.02 (a bulk modulus removed up to 0.80 of a ``none`` walking cycle's residual);
+    - ``partners``: a second effect that removed much of what a right first finding left, where it was not
+      hidden, needs just above that plus 0.1 (a bulk modulus, never accepted: it removed up to 0.92);
+    - ``tighter``: a finding of a candidate that left little when it was the hidden effect must leave at most
+      twice its largest such leftover (a valve overlap left at most 0.17: one that leaves more has fitted a play).
 
     Attributes:
       minimum: the least held-out gain (fraction of the nominal residual removed) that counts as a finding.
@@ -45,17 +50,29 @@ class Thresholds:
         well-modelled leg (a lower bulk modulus stands in for the dynamic friction's bristles of the ``none``
         walking cycles) needs this larger gain instead of ``minimum``.
       pair: the least further gain (fraction of what the first effect left) for a second effect.
+      partners: ``(candidate name, minimum)`` pairs: a second effect of that name needs this larger further gain
+        instead of ``pair`` (a bulk modulus or an encoder offset removes much of what any first effect leaves,
+        true or not).
       leftover: a finding explains the residual when the fraction it leaves is at most this ...
+      tighter: ``(candidate name, leftover)`` pairs: ... or at most this, for a finding of that candidate (one that,
+        when it was the hidden effect, left little: a valve overlap that leaves much has fitted something else).
       floor: ... or when the mean squared residual left is at most this many times the noise floor's (1).
       structure: a nominal mean squared residual above this many times the floor is structure that a ``none``
         verdict would ignore: it is ``unexplained`` unless explained.
     """
 
-    minimum: float = 0.4
-    stricter: tuple[tuple[str, float], ...] = (("bulk_modulus", 0.83), ("encoder_offset", 0.55), ("friction", 0.52),
-                                               ("internal_leakage", 0.42))
+    minimum: float = 0.2
+    stricter: tuple[tuple[str, float], ...] = (("bulk_modulus", 0.83), ("encoder_offset", 0.63), ("friction", 0.52),
+                                               ("internal_leakage", 0.42), ("spool_bandwidth", 0.32),
+                                               ("supply_droop", 0.4))
     pair: float = 0.5
     leftover: float = 0.6
+    partners: tuple[tuple[str, float], ...] = (("bulk_modulus", 1.0), ("encoder_offset", 0.91),
+                                               ("external_leakage", 0.83), ("friction", 0.91), ("payload_mass", 0.7),
+                                               ("spool_bandwidth", 0.73), ("valve_overlap", 0.78))
+    tighter: tuple[tuple[str, float], ...] = (("bulk_modulus", 0.42), ("external_leakage", 0.43),
+                                              ("internal_leakage", 0.3), ("sensor_delay", 0.58),
+                                              ("valve_overlap", 0.35))
     floor: float = 4.0
     structure: float = 1e6
 
@@ -67,10 +84,12 @@ class Thresholds:
         for name in ("floor", "structure"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"Thresholds.{name} is a multiple of the noise floor, > 0; got {getattr(self, name)!r}")
-        for entry in self.stricter:
-            if not (isinstance(entry, tuple) and len(entry) == 2 and isinstance(entry[0], str)
-                    and 0.0 <= float(entry[1]) <= 1.0):
-                raise ValueError(f"Thresholds.stricter holds (candidate name, minimum in [0, 1]) pairs; got {entry!r}")
+        for name in ("stricter", "partners", "tighter"):
+            for entry in getattr(self, name):
+                if not (isinstance(entry, tuple) and len(entry) == 2 and isinstance(entry[0], str)
+                        and isinstance(entry[1], (int, float)) and 0.0 <= float(entry[1]) <= 1.0):
+                    raise ValueError(f"Thresholds.{name} holds (candidate name, fraction in [0, 1]) pairs; "
+                                     f"got {entry!r}")
 
     def minimum_for(self, label: str) -> float:
         """The least gain for the fit labelled ``label`` (``name[joint]``; a pair's by its first effect)."""
@@ -78,10 +97,16 @@ class Thresholds:
         return dict(self.stricter).get(name, self.minimum)
 
     def pair_for(self, partner: str) -> float:
-        """The least further gain for a second effect labelled ``partner``: ``pair``, or a stricter candidate's
-        own minimum where that is larger."""
+        """The least further gain for a second effect labelled ``partner``: ``pair``, or that candidate's own
+        ``partners`` entry or ``stricter`` minimum where that is larger."""
         name = partner.split("[")[0]
-        return max(self.pair, dict(self.stricter).get(name, 0.0))
+        return max(self.pair, dict(self.stricter).get(name, 0.0), dict(self.partners).get(name, 0.0))
+
+    def leftover_for(self, label: str) -> float:
+        """The most a finding labelled ``label`` may leave and explain the residual: ``leftover``, or a
+        ``tighter`` candidate's own (a pair's: the loosest of its effects')."""
+        own = dict(self.tighter)
+        return max(min(self.leftover, own.get(part.split("[")[0], self.leftover)) for part in label.split(" + "))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -157,8 +182,9 @@ def first_finding(scores: Sequence[Score], thresholds: Thresholds) -> Score | No
 
 
 def explains(s: Score, thresholds: Thresholds) -> bool:
-    """The fit leaves little of the nominal residual, or a residual near the noise floor."""
-    return (s.after / s.before <= thresholds.leftover) or (s.after / s.n <= thresholds.floor)
+    """The fit leaves little of the nominal residual (at most ``thresholds.leftover_for`` it), or a residual near
+    the noise floor."""
+    return (s.after / s.before <= thresholds.leftover_for(s.label)) or (s.after / s.n <= thresholds.floor)
 
 
 def accept_pair(single: Score, pair: Score, thresholds: Thresholds) -> bool:
