@@ -341,3 +341,19 @@ def test_air_release_law_by_hand():
         Simulator(effects=[fx.EntrainedAir(fraction=(0.01, 0.0)), fx.AirRelease(fraction=(0.01, 0.0))])
     traj = rollout(_random_commands(3000, 2, scale=1.0), effects=[fx.AirRelease(fraction=(0.05, 0.05))])
     assert np.all(np.isfinite(traj.pressures))
+
+
+def test_a_row_with_air_at_the_1_ms_step_follows_the_fine_step():
+    """The air's bulk modulus changes by orders of magnitude within a 1 ms step near tank pressure; held at the
+    step's starting pressure for a whole sub-step it took the hip 0.041 rad (RMS) off the 0.1 ms solution on this
+    chirp (the kernel's ``AIR_SUBSTEPS`` pressure steps: 0.0036 rad, against 0.0012 rad without air)."""
+    from hyq_mj.blind.synth import Synthesis, synthesise
+
+    def angles(effects, fine):
+        return synthesise(Synthesis(excitation="chirp", duration=1.0, effects=effects, fine=fine, seed=3,
+                                    pressure_std=0.0, counts=0.0)).q
+
+    air = (fx.EntrainedAir(fraction=(0.01, 0.0)),)
+    error = np.sqrt(np.mean((angles(air, False) - angles(air, True)) ** 2, axis=0))
+    plain = np.sqrt(np.mean((angles((), False) - angles((), True)) ** 2, axis=0))
+    assert error[0] < 0.01 and error[0] < 5.0 * max(plain[0], 1e-3)

@@ -16,6 +16,9 @@ Inside the interval, each hydraulic sub-step:
   This is L-stable, so the stiff laminar region of the orifices and tiny blocked volumes cannot make it blow up,
 - keeps every pressure at or above the vapour pressure (cavitation is clamped; mass is not conserved while it is).
 
+In a row with air the pressures take ``AIR_SUBSTEPS`` such steps per sub-step (the spool and the openings one), since
+the air's bulk modulus is held at each step's starting pressure.
+
 The pressure update is a discrete mass balance: for each chamber ``V_mid/β·Δp = dt·Q_in - ΔV`` holds to round-off,
 with ``Q_in`` the linearised flow at the end of the sub-step, which is what the kernel accumulates as the inflow
 volume.
@@ -32,6 +35,15 @@ from hyq_mj.hydraulics.fluid import entrained_air_bulk_modulus, released_air_bul
 from hyq_mj.hydraulics.friction import dry_friction_level, lugre_step
 from hyq_mj.hydraulics.supply import relief_flow
 from hyq_mj.hydraulics.valve import openings, orifice_flow, valve_flows
+
+
+AIR_SUBSTEPS = 10
+"""Pressure steps per hydraulic sub-step in a row with air (``AIR_FRACTION > 0`` at either joint). Near tank
+pressure the air's bulk modulus changes by orders of magnitude within a 1 ms step, and one held at the step's
+starting pressure is far off: measured on a chirp whose chambers cavitate, with 1.5 % air that dissolves above 5 bar
+(blind seed 2046, 0.1 ms truth), the true model at the 1 ms step with one pressure step a sub-step left 12 times the
+nominal model's held-out residual; with ten, a twentieth of it. The spool and the openings are still updated once a
+sub-step; only the pressures take the smaller steps."""
 
 
 @jit
@@ -73,6 +85,7 @@ def hydraulic_step(
     status = -1
     work = np.empty((2, 17))  # per joint: the block solve and the flows, reused by the second pass
     acc = np.empty((2, 3))  # per joint: summed inflow A, inflow B, supply draw over the sub-steps
+    edges = np.empty((2, 2))  # per joint: the metering edges' openings over the sub-step
     for i in range(n):
         s = state[i]
         p = params[i]
@@ -82,108 +95,120 @@ def hydraulic_step(
         c_s = beta / p[L.V_SUPPLY]
         acc[:, :] = 0.0
         sum_rv = 0.0
+        reps = 1
+        if p[L.AIR_FRACTION] > 0.0 or p[L.JOINT_PARAMS + L.AIR_FRACTION] > 0.0:
+            reps = AIR_SUBSTEPS
+        dt_r = dt / reps
+        weight = 1.0 / reps
         for k in range(n_sub):
-            p_s = s[L.PS]
-            q_rv, g_rv = relief_flow(p_s, p[L.P_CRACK], p[L.K_RELIEF], p[L.W_RELIEF])
-            r_s = p[L.Q_PUMP] - q_rv
-            diag_s = g_rv
-            couple_s = 0.0
-            for j in range(2):
+            for j in range(2):  # spool: exact update over the sub-step; openings at its mean position
                 o = j * L.JOINT_STATE
                 q = j * L.JOINT_PARAMS
-                # piston motion over the MuJoCo step, from the tendon lengths at both ends
-                v = (length[i, j] - s[o + L.LENGTH]) / h
-                x_mid = s[o + L.LENGTH] - p[q + L.CLOSED_LENGTH] + v * (k + 0.5) * dt
-                # spool: exact update; openings at the sub-step's mean position
                 z0 = s[o + L.Z]
                 zd0 = s[o + L.ZD]
                 u = command[i, j]
                 z1 = p[q + L.PHI] * z0 + p[q + L.PHI + 1] * zd0 + p[q + L.GAMMA] * u
                 s[o + L.ZD] = p[q + L.PHI + 2] * z0 + p[q + L.PHI + 3] * zd0 + p[q + L.GAMMA + 1] * u
                 s[o + L.Z] = z1
-                a_pos, a_neg = openings(0.5 * (z0 + z1), p[q + L.OV_POS], p[q + L.OV_NEG])
-                a1 = p[q + L.AREA_A]
-                a2 = p[q + L.AREA_B]
-                v_a, v_b = chamber_volumes(p[q + L.V0], a1, a2, p[q + L.STROKE], x_mid)
-                air = p[q + L.AIR_FRACTION]
-                if air > 0.0:  # entrained air: the bulk modulus at this sub-step's starting pressures
-                    sat = p[q + L.AIR_SATURATION]
-                    if sat > 0.0:  # air that dissolves above the saturation pressure
-                        c_a = released_air_bulk_modulus(s[o + L.PA], beta, air, p[q + L.AIR_INDEX], p_t, sat) / v_a
-                        c_b = released_air_bulk_modulus(s[o + L.PB], beta, air, p[q + L.AIR_INDEX], p_t, sat) / v_b
+                edges[j, 0], edges[j, 1] = openings(0.5 * (z0 + z1), p[q + L.OV_POS], p[q + L.OV_NEG])
+            for rep in range(reps):
+                p_s = s[L.PS]
+                q_rv, g_rv = relief_flow(p_s, p[L.P_CRACK], p[L.K_RELIEF], p[L.W_RELIEF])
+                r_s = p[L.Q_PUMP] - q_rv
+                diag_s = g_rv
+                couple_s = 0.0
+                for j in range(2):
+                    o = j * L.JOINT_STATE
+                    q = j * L.JOINT_PARAMS
+                    # piston motion over the MuJoCo step, from the tendon lengths at both ends
+                    v = (length[i, j] - s[o + L.LENGTH]) / h
+                    x_mid = s[o + L.LENGTH] - p[q + L.CLOSED_LENGTH] + v * (k + (rep + 0.5) * weight) * dt
+                    a_pos = edges[j, 0]
+                    a_neg = edges[j, 1]
+                    a1 = p[q + L.AREA_A]
+                    a2 = p[q + L.AREA_B]
+                    v_a, v_b = chamber_volumes(p[q + L.V0], a1, a2, p[q + L.STROKE], x_mid)
+                    air = p[q + L.AIR_FRACTION]
+                    if air > 0.0:  # entrained air: the bulk modulus at this step's starting pressures
+                        sat = p[q + L.AIR_SATURATION]
+                        if sat > 0.0:  # air that dissolves above the saturation pressure
+                            c_a = released_air_bulk_modulus(s[o + L.PA], beta, air, p[q + L.AIR_INDEX], p_t,
+                                                            sat) / v_a
+                            c_b = released_air_bulk_modulus(s[o + L.PB], beta, air, p[q + L.AIR_INDEX], p_t,
+                                                            sat) / v_b
+                        else:
+                            c_a = entrained_air_bulk_modulus(s[o + L.PA], beta, air, p[q + L.AIR_INDEX], p_t) / v_a
+                            c_b = entrained_air_bulk_modulus(s[o + L.PB], beta, air, p[q + L.AIR_INDEX], p_t) / v_b
                     else:
-                        c_a = entrained_air_bulk_modulus(s[o + L.PA], beta, air, p[q + L.AIR_INDEX], p_t) / v_a
-                        c_b = entrained_air_bulk_modulus(s[o + L.PB], beta, air, p[q + L.AIR_INDEX], p_t) / v_b
-                else:
-                    c_a = beta / v_a
-                    c_b = beta / v_b
-                # metering edges: turbulent orifice plus laminar leakage
-                pa = s[o + L.PA]
-                pb = s[o + L.PB]
-                kv = p[q + L.KV]
-                dpt = p[q + L.DP_T]
-                leak = p[q + L.LEAK]
-                c_cp = p[q + L.CROSS_LEAK]
-                ge_a = -p[q + L.EXT_LEAK_A]  # chamber-to-tank leakage and its (stabilising) pressure derivative
-                ge_b = -p[q + L.EXT_LEAK_B]
-                qe_a = ge_a * (pa - p_t)
-                qe_b = ge_b * (pb - p_t)
-                if p[q + L.EXT_ORIFICE_A] > 0.0 or p[q + L.EXT_ORIFICE_B] > 0.0:  # a turbulent leak to tank
-                    q_t, g_t = orifice_flow(p[q + L.EXT_ORIFICE_A], 1.0, pa - p_t, dpt)
-                    qe_a -= q_t
-                    ge_a -= g_t
-                    q_t, g_t = orifice_flow(p[q + L.EXT_ORIFICE_B], 1.0, pb - p_t, dpt)
-                    qe_b -= q_t
-                    ge_b -= g_t
-                wk = work[j]
-                wk[4], wk[5], wk[6], wk[7], wk[8], wk[9], wk[10], wk[11] = valve_flows(
-                    kv, leak, dpt, a_pos, a_neg, p_s, pa, pb, p_t)
-                wk[12] = c_cp * (pa - pb)
-                wk[13] = qe_a
-                wk[14] = qe_b
-                wk[15] = ge_a
-                wk[16] = ge_b
-                # (I - dt J) block for (dA, dB), right-hand side, and the column that couples to dP_S
-                m11 = 1.0 + dt * c_a * (wk[8] + wk[9] + c_cp - ge_a)
-                m12 = -dt * c_a * c_cp
-                m21 = -dt * c_b * c_cp
-                m22 = 1.0 + dt * c_b * (wk[10] + wk[11] + c_cp - ge_b)
-                r_a = dt * c_a * (wk[4] - wk[5] - wk[12] + qe_a - a1 * v)
-                r_b = dt * c_b * (wk[6] - wk[7] + wk[12] + qe_b + a2 * v)
-                w_a = dt * c_a * wk[8]
-                w_b = dt * c_b * wk[10]
-                det = m11 * m22 - m12 * m21
-                wk[0] = (m22 * r_a - m12 * r_b) / det
-                wk[1] = (m11 * r_b - m21 * r_a) / det
-                wk[2] = (m22 * w_a - m12 * w_b) / det
-                wk[3] = (m11 * w_b - m21 * w_a) / det
-                r_s -= wk[4] + wk[6]
-                diag_s += wk[8] * (1.0 - wk[2]) + wk[10] * (1.0 - wk[3])
-                couple_s += wk[8] * wk[0] + wk[10] * wk[1]
-            d_s = dt * c_s * (r_s + couple_s) / (1.0 + dt * c_s * diag_s)
-            for j in range(2):
-                o = j * L.JOINT_STATE
-                q = j * L.JOINT_PARAMS
-                wk = work[j]
-                d_a = wk[0] + wk[2] * d_s
-                d_b = wk[1] + wk[3] * d_s
-                # linearised flows at the end of the sub-step: exactly the flows the pressure update integrates
-                q_pa = wk[4] + wk[8] * (d_s - d_a)
-                q_at = wk[5] + wk[9] * d_a
-                q_pb = wk[6] + wk[10] * (d_s - d_b)
-                q_bt = wk[7] + wk[11] * d_b
-                q_cp = wk[12] + p[q + L.CROSS_LEAK] * (d_a - d_b)
-                q_in_a = q_pa - q_at - q_cp + wk[13] + wk[15] * d_a
-                q_in_b = q_pb - q_bt + q_cp + wk[14] + wk[16] * d_b
-                s[o + L.PA] = max(s[o + L.PA] + d_a, p_vap)
-                s[o + L.PB] = max(s[o + L.PB] + d_b, p_vap)
-                s[o + L.VOLUME_A] += q_in_a * dt
-                s[o + L.VOLUME_B] += q_in_b * dt
-                acc[j, 0] += q_in_a
-                acc[j, 1] += q_in_b
-                acc[j, 2] += q_pa + q_pb
-            sum_rv += q_rv + g_rv * d_s
-            s[L.PS] = max(s[L.PS] + d_s, p_vap)
+                        c_a = beta / v_a
+                        c_b = beta / v_b
+                    # metering edges: turbulent orifice plus laminar leakage
+                    pa = s[o + L.PA]
+                    pb = s[o + L.PB]
+                    kv = p[q + L.KV]
+                    dpt = p[q + L.DP_T]
+                    leak = p[q + L.LEAK]
+                    c_cp = p[q + L.CROSS_LEAK]
+                    ge_a = -p[q + L.EXT_LEAK_A]  # chamber-to-tank leakage and its (stabilising) pressure derivative
+                    ge_b = -p[q + L.EXT_LEAK_B]
+                    qe_a = ge_a * (pa - p_t)
+                    qe_b = ge_b * (pb - p_t)
+                    if p[q + L.EXT_ORIFICE_A] > 0.0 or p[q + L.EXT_ORIFICE_B] > 0.0:  # a turbulent leak to tank
+                        q_t, g_t = orifice_flow(p[q + L.EXT_ORIFICE_A], 1.0, pa - p_t, dpt)
+                        qe_a -= q_t
+                        ge_a -= g_t
+                        q_t, g_t = orifice_flow(p[q + L.EXT_ORIFICE_B], 1.0, pb - p_t, dpt)
+                        qe_b -= q_t
+                        ge_b -= g_t
+                    wk = work[j]
+                    wk[4], wk[5], wk[6], wk[7], wk[8], wk[9], wk[10], wk[11] = valve_flows(
+                        kv, leak, dpt, a_pos, a_neg, p_s, pa, pb, p_t)
+                    wk[12] = c_cp * (pa - pb)
+                    wk[13] = qe_a
+                    wk[14] = qe_b
+                    wk[15] = ge_a
+                    wk[16] = ge_b
+                    # (I - dt J) block for (dA, dB), right-hand side, and the column that couples to dP_S
+                    m11 = 1.0 + dt_r * c_a * (wk[8] + wk[9] + c_cp - ge_a)
+                    m12 = -dt_r * c_a * c_cp
+                    m21 = -dt_r * c_b * c_cp
+                    m22 = 1.0 + dt_r * c_b * (wk[10] + wk[11] + c_cp - ge_b)
+                    r_a = dt_r * c_a * (wk[4] - wk[5] - wk[12] + qe_a - a1 * v)
+                    r_b = dt_r * c_b * (wk[6] - wk[7] + wk[12] + qe_b + a2 * v)
+                    w_a = dt_r * c_a * wk[8]
+                    w_b = dt_r * c_b * wk[10]
+                    det = m11 * m22 - m12 * m21
+                    wk[0] = (m22 * r_a - m12 * r_b) / det
+                    wk[1] = (m11 * r_b - m21 * r_a) / det
+                    wk[2] = (m22 * w_a - m12 * w_b) / det
+                    wk[3] = (m11 * w_b - m21 * w_a) / det
+                    r_s -= wk[4] + wk[6]
+                    diag_s += wk[8] * (1.0 - wk[2]) + wk[10] * (1.0 - wk[3])
+                    couple_s += wk[8] * wk[0] + wk[10] * wk[1]
+                d_s = dt_r * c_s * (r_s + couple_s) / (1.0 + dt_r * c_s * diag_s)
+                for j in range(2):
+                    o = j * L.JOINT_STATE
+                    q = j * L.JOINT_PARAMS
+                    wk = work[j]
+                    d_a = wk[0] + wk[2] * d_s
+                    d_b = wk[1] + wk[3] * d_s
+                    # linearised flows at the end of the step: exactly the flows the pressure update integrates
+                    q_pa = wk[4] + wk[8] * (d_s - d_a)
+                    q_at = wk[5] + wk[9] * d_a
+                    q_pb = wk[6] + wk[10] * (d_s - d_b)
+                    q_bt = wk[7] + wk[11] * d_b
+                    q_cp = wk[12] + p[q + L.CROSS_LEAK] * (d_a - d_b)
+                    q_in_a = q_pa - q_at - q_cp + wk[13] + wk[15] * d_a
+                    q_in_b = q_pb - q_bt + q_cp + wk[14] + wk[16] * d_b
+                    s[o + L.PA] = max(s[o + L.PA] + d_a, p_vap)
+                    s[o + L.PB] = max(s[o + L.PB] + d_b, p_vap)
+                    s[o + L.VOLUME_A] += q_in_a * dt_r
+                    s[o + L.VOLUME_B] += q_in_b * dt_r
+                    acc[j, 0] += q_in_a * weight
+                    acc[j, 1] += q_in_b * weight
+                    acc[j, 2] += (q_pa + q_pb) * weight
+                sum_rv += (q_rv + g_rv * d_s) * weight
+                s[L.PS] = max(s[L.PS] + d_s, p_vap)
         # end of the step: mean flows, new force, friction level for the next step
         inv = 1.0 / n_sub
         s[L.RELIEF_FLOW] = sum_rv * inv
