@@ -30,6 +30,7 @@ from hyq_mj.compare.channels import Observations
 from hyq_mj.compare.signals import smooth
 from hyq_mj.compare.simulate import STATE, clip_states, simulate
 from hyq_mj.compare.windows import Windows
+from hyq_mj.engine.effects.sensors import encoder_offset
 from hyq_mj.engine.engine import Engine
 from hyq_mj.engine.trajectory import Trajectory
 
@@ -84,18 +85,23 @@ def initial_guess(obs: Observations, windows: Windows, *, method: str, pressures
 
 
 def _head_residuals(obs: Observations, windows: Windows, x: np.ndarray, predicted: np.ndarray,
-                    prior: np.ndarray | None, ids: np.ndarray | None = None) -> np.ndarray:
-    """(R, M) noise-weighted residuals over the heads: the start sample (the state itself) and the head samples
-    (the prediction), every observed channel, each sample with its weight (``Observations.weight``); plus the
-    pressure priors where the pressures are unmeasured.
+                    prior: np.ndarray | None, ids: np.ndarray | None = None, offset: np.ndarray | None = None
+                    ) -> np.ndarray:
+    """(R, M) noise-weighted residuals over the heads: the start sample (the state itself, as the encoders read it)
+    and the head samples (the prediction), every observed channel, each sample with its weight
+    (``Observations.weight``); plus the pressure priors where the pressures are unmeasured.
 
-    ``x`` (R, 9) and ``predicted`` (R, head, C) belong to windows ``ids`` (R,) (default: every window in order).
+    ``x`` (R, 9) and ``predicted`` (R, head, C) belong to windows ``ids`` (R,) (default: every window in order);
+    ``offset`` (2,) is the model's encoder offset, rad (its readings are the state's angles plus it).
     """
     k = np.arange(x.shape[0]) if ids is None else np.asarray(ids)
     idx = windows.starts[k][:, None] + np.arange(predicted.shape[1] + 1)[None, :]
     inside = idx < windows.total
     at = np.minimum(idx, windows.total - 1)
-    e = np.concatenate([obs.from_state(x)[:, None, :], predicted], axis=1) - obs.values[at]
+    start = obs.from_state(x)
+    if offset is not None:
+        start[:, 0:2] += offset
+    e = np.concatenate([start[:, None, :], predicted], axis=1) - obs.values[at]
     r = (e / obs.sigma * obs.weight[at] * inside[..., None]).reshape(x.shape[0], -1)
     if prior is not None:
         r = np.concatenate([r, (x[:, 4:8] - prior[k]) / PRIOR_PRESSURE], axis=1)
@@ -192,6 +198,10 @@ def fit(obs: Observations, windows: Windows, x0: np.ndarray, spool: np.ndarray, 
     steps = STEPS[free]
     held = np.zeros((nk, nf), dtype=bool) if fixed is None else np.asarray(fixed, dtype=bool)[:, free]
     small = make_engine(nk)
+    # the start sample is read through the model's encoders: under an offset the true angle is the reading less it
+    # (held to the reading itself, a 0.036 rad offset on a hold made the true offset's held-out residual 17 times
+    # the nominal model's, where it should be the same)
+    offset = encoder_offset([s for row in small.rows[:1] for s in row.sensors])
     commands = windows.commands(obs.recording.u)
     head = commands[:, : windows.head]
     problem = _Problem(x=clip_states(small, x0), cost=np.full(nk, np.inf))
@@ -204,7 +214,7 @@ def fit(obs: Observations, windows: Windows, x0: np.ndarray, spool: np.ndarray, 
             rows[(m + 1) * n : (m + 2) * n, col] += steps[m]
         tile = np.tile(ids, nf + 1)
         traj = simulate(engine, rows, spool[tile], spool_velocity[tile], head[tile])
-        res = _head_residuals(obs, windows, rows, obs.from_trajectory(traj), prior, tile)
+        res = _head_residuals(obs, windows, rows, obs.from_trajectory(traj), prior, tile, offset)
         base = res[:n]
         problem.take(ids, trial, base, np.stack([res[(m + 1) * n : (m + 2) * n] - base for m in range(nf)], axis=2))
         if progress is not None:
@@ -217,7 +227,8 @@ def fit(obs: Observations, windows: Windows, x0: np.ndarray, spool: np.ndarray, 
             jacobian_step(every, trial, big)
         else:
             traj = simulate(small, trial, spool, spool_velocity, head)
-            problem.take(every, trial, _head_residuals(obs, windows, trial, obs.from_trajectory(traj), prior), None)
+            problem.take(every, trial, _head_residuals(obs, windows, trial, obs.from_trajectory(traj), prior,
+                                                      offset=offset), None)
             if progress is not None:
                 progress(1)
         trial = clip_states(small, problem.propose(every, free, steps, held))
@@ -229,7 +240,7 @@ def fit(obs: Observations, windows: Windows, x0: np.ndarray, spool: np.ndarray, 
         trial[bad] = clip_states(small, problem.propose(bad, free, steps, held))
     # the prediction run evaluates the last trial; windows it made worse are predicted from their best states
     traj = simulate(small, trial, spool, spool_velocity, commands)
-    r = _head_residuals(obs, windows, trial, obs.from_trajectory(traj)[:, : windows.head], prior)
+    r = _head_residuals(obs, windows, trial, obs.from_trajectory(traj)[:, : windows.head], prior, offset=offset)
     worse = ~problem.take(every, trial, r, None)
     if progress is not None:
         progress(1)
