@@ -66,20 +66,15 @@ def absorbed(cases: Sequence[dict]) -> dict[str, float]:
     return out
 
 
-def stricter_for(gains: dict[str, float], minimum: float, margin: float) -> tuple[tuple[str, float], ...]:
-    """``Thresholds.stricter``: every candidate whose ``absorbed`` gain plus ``margin`` reaches ``minimum`` is held
-    to just above that (the next 0.01), in name order."""
-    out = []
-    for name, gain in sorted(gains.items()):
-        level = math.floor((gain + margin) * 100.0 + 1e-9) / 100.0 + 0.01
-        if level > minimum:
-            out.append((name, round(min(level, 1.0), 2)))
-    return tuple(out)
-
-
 def _level(value: float) -> float:
     """``value`` rounded up to the next 0.01 above it, at most 1."""
     return round(min(math.floor(value * 100.0 + 1e-9) / 100.0 + 0.01, 1.0), 2)
+
+
+def stricter_for(gains: dict[str, float], minimum: float, margin: float) -> tuple[tuple[str, float], ...]:
+    """``Thresholds.stricter``: every candidate whose ``absorbed`` gain plus ``margin`` reaches ``minimum`` is held
+    to just above that (the next 0.01), in name order."""
+    return tuple((n, _level(g + margin)) for n, g in sorted(gains.items()) if _level(g + margin) > minimum)
 
 
 def _right_first(c: dict) -> str | None:

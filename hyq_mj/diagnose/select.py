@@ -32,11 +32,11 @@ from hyq_mj.diagnose.fit import Fit, Windowset, equivalent, window_cost
 @dataclasses.dataclass(frozen=True)
 class Thresholds:
     """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on 215 tuning cases (seeds
-2000-2199, each hundred reported once and then tuned on; ``none`` cases 500-509; outside-library cases 600-604: 45
-``none``, 27 outside, 143 with effects; the 45 ``none`` cases rerun on the code with the air's pressure steps and
-the encoder offset read into the start sample, the others from the code before): every ``none`` case ``none``,
-top-1 73 %, both effects 32 %, outside ``unexplained`` 44 %, 7 % of the names wrong. Each per-candidate table comes
-from those cases:
+    2000-2199, each hundred reported once and then tuned on; ``none`` cases 500-509; outside-library cases 600-604: 45
+    ``none``, 27 outside, 143 with effects; the 45 ``none`` cases rerun on the code with the air's pressure steps and
+    the encoder offset read into the start sample, the others from the code before): every ``none`` case ``none``,
+    top-1 73 %, both effects 32 %, outside ``unexplained`` 44 %, 7 % of the names wrong. Each per-candidate table comes
+    from those cases:
 
     - ``stricter``: a candidate that removed much of a ``none`` case's residual (model-form: LuGre bristles
       resolved at the finer step, which the static friction law lacks) is held to just above its largest such gain
