@@ -72,7 +72,7 @@ def test_calibration_keeps_none_cases_none():
 
 def test_cli_refuses_reported_seeds_and_bad_files(tmp_path, capsys):
     bad = tmp_path / "r.json"
-    bad.write_text(json.dumps([dict(FOUND, seed=2200)]))
+    bad.write_text(json.dumps([dict(FOUND, seed=2400)]))
     assert main([str(bad)]) == 2
     assert "reported range" in capsys.readouterr().err
     bad.write_text("{")
@@ -101,12 +101,12 @@ def test_the_default_thresholds_are_what_the_stored_tuning_runs_give():
     import pathlib
 
     stored = sorted((pathlib.Path(__file__).parent.parent / "benchmarks" / "blind").glob("tuning-*.json"))
-    assert len(stored) == 4
+    assert len(stored) == 6
     cases = [c for path in stored for c in json.loads(path.read_text(encoding="utf-8"))]
-    assert len(cases) == 215 and max(c["seed"] for c in cases) < 2200
+    assert len(cases) == 397 and max(c["seed"] for c in cases) < 2400
     t, r = calibrate(cases)
     assert t == Thresholds()
-    assert r.none == (45, 45)
+    assert r.none == (69, 69)
 
 
 def test_a_second_effect_that_absorbs_what_a_right_finding_leaves_needs_more():

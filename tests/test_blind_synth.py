@@ -45,3 +45,24 @@ def test_angles_only_cases_record_no_pressures():
     assert c.truths == blind_cli._Job(seed=3, duration=1.0, fast=True).case().truths  # the same hidden physics
     recording = synthesise(c.synthesis)
     assert recording.pressures is None and recording.supply_pressure is None
+
+
+def test_each_truth_of_a_two_effect_case_alone_and_the_detectable_subset():
+    from hyq_mj.blind.cases import alone
+    from hyq_mj.blind.score import DETECTABLE, Outcome
+
+    two = next(c for c in (case(s, kinds=("two",), duration=0.6) for s in range(20)))
+    first, second = two.truths
+    only = alone(two, first)
+    assert set(map(type, only.effects)) == {type(r) for r in first.records} | {fx.LuGre}
+    assert only.hysteresis == 0.0 and only.excitation == two.synthesis.excitation
+    with pytest.raises(ValueError, match="is not a hidden effect"):
+        alone(case(1, kinds=("one",)), second)
+    quiet = dataclasses.replace(only, fine=False)
+    assert detectability(quiet) > 0.0
+    base = dict(seed=0, kind="two", truth=(first.label, second.label), verdict="none", found=(), ranking=(),
+                top1=False, top3=False, both=False, errors={}, nrmse_before=1.0, nrmse_after=1.0, elapsed_s=1.0)
+    assert Outcome(**base, detectability=10.0, alone={first.label: 5.0, second.label: 2.0}).seen
+    assert not Outcome(**base, detectability=10.0, alone={first.label: 5.0, second.label: DETECTABLE / 2}).seen
+    assert not Outcome(**base, detectability=0.5).seen
+    assert not Outcome(**base).seen  # no detectability measured

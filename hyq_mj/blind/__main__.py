@@ -5,8 +5,8 @@ the blind benchmark.
 The cases run one after the other in this process by default; with ``--scheduler`` (a running Dask cluster) or
 ``--workers N`` (an embedded cluster of N processes) each case is one task there (``hyq_mj.sweep.cluster``).
 
-Seeds below 2200 are the tuning range (the thresholds were looked at on them: 1000-1099, 2000-2099 and 2100-2199
-were each reported once, then joined it); the default ``--seed 2200`` reports on cases the thresholds never saw.
+Seeds below 2400 are the tuning range (the thresholds were looked at on them: 1000-1099 and each hundred from 2000
+to 2399 were reported once, then joined it); the default ``--seed 2400`` reports on cases the thresholds never saw.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 def main(argv: list[str] | None = None) -> int:
     p = Parser(prog="python -m hyq_mj.blind", description=__doc__)
     p.add_argument("--cases", type=int, default=10, help="number of cases (default 10)")
-    p.add_argument("--seed", type=int, default=2200, help="first case's seed (default 2200: the reported range)")
+    p.add_argument("--seed", type=int, default=2400, help="first case's seed (default 2400: the reported range)")
     p.add_argument("--duration", type=float, default=4.0, help="seconds per recording (default 4)")
     p.add_argument("--kinds", default="one,two,none,outside",
                    help="the kinds of case to draw, comma-separated (default all: one,two,none,outside)")
@@ -126,6 +126,7 @@ class _Job:
 
 def _one_case(job: _Job) -> tuple:
     """Synthesise, diagnose and judge one case: its outcome, kind, excitation and recording."""
+    from hyq_mj.blind.cases import alone
     from hyq_mj.blind.score import failed, judge
     from hyq_mj.blind.synth import detectability, synthesise
     from hyq_mj.diagnose.run import Options, diagnose
@@ -134,11 +135,12 @@ def _one_case(job: _Job) -> tuple:
     c = job.case()
     recording = synthesise(c.synthesis)
     seen = detectability(c.synthesis) if c.truths else 0.0
+    own = {t.label: detectability(alone(c, t)) for t in c.truths} if len(c.truths) > 1 else {}
     t0 = time.perf_counter()
     try:
-        outcome = judge(c, diagnose(recording, options=options), detectability=seen)
+        outcome = judge(c, diagnose(recording, options=options), detectability=seen, alone=own)
     except Exception as error:  # a diagnosis that fails is a miss the table counts, not the end of the benchmark
-        outcome = failed(c, error, time.perf_counter() - t0)
+        outcome = failed(c, error, time.perf_counter() - t0, detectability=seen, alone=own)
     return outcome, c.kind, c.synthesis.excitation, recording
 
 

@@ -1,7 +1,7 @@
 """Calibrating the verdict's thresholds on the blind benchmark's tuning cases.
 
 ``python -m hyq_mj.blind.calibrate RESULTS.json [...] [--none-rate R]`` reads the ``results.json`` of blind runs on
-tuning seeds (below ``REPORTED``, 2200), re-derives every case's verdict from the held-out scores it stored (each
+tuning seeds (below ``REPORTED``, 2400), re-derives every case's verdict from the held-out scores it stored (each
 candidate's and each pair's ``score``, ``left``, ``floor``, ``before``) under each set of thresholds of a grid, and
 prints the set that names the most hidden effects first, with a quarter weight each for finding both effects of
 two-effect cases, answering ``unexplained`` for outside-library effects and not naming wrong effects, while
@@ -32,9 +32,9 @@ from typing import Iterable, Sequence
 
 from hyq_mj.diagnose.select import Thresholds, accept_pair, first_finding, verdict
 
-REPORTED = 2200
-"""Seeds from here on are the reported ones (seeds 1000-1099, 2000-2099 and 2100-2199 were each reported at one stop,
-then joined the tuning set)."""
+REPORTED = 2400
+"""Seeds from here on are the reported ones (seeds 1000-1099, 2000-2099, 2100-2199, 2200-2299 and 2300-2399 were
+each reported once, then joined the tuning set)."""
 GRID = {
     "minimum": (0.2, 0.3, 0.4, 0.5, 0.6),
     "margin": (0.0, 0.02, 0.05),
@@ -176,9 +176,11 @@ def _scores(case: dict) -> tuple[list[_Stored], list[_Stored]]:
     return singles, pairs
 
 
-def rederive(case: dict, thresholds: Thresholds) -> tuple[str, tuple[str, ...]]:
-    """The verdict and the named labels of one stored case under ``thresholds``."""
-    singles, pairs = _scores(case)
+def rederive(case: dict, thresholds: Thresholds, *, parsed: tuple[list[_Stored], list[_Stored]] | None = None
+             ) -> tuple[str, tuple[str, ...]]:
+    """The verdict and the named labels of one stored case under ``thresholds`` (``parsed``: its ``_scores``,
+    where already read)."""
+    singles, pairs = _scores(case) if parsed is None else parsed
     best = first_finding(singles, thresholds)
     final = best
     own = [q for q in pairs if best is not None and q.label.startswith(best.label + " + ")]
@@ -188,14 +190,17 @@ def rederive(case: dict, thresholds: Thresholds) -> tuple[str, tuple[str, ...]]:
     return answer, (tuple(final.label.split(" + ")) if answer == "found" and final is not None else ())
 
 
-def rates(cases: Sequence[dict], thresholds: Thresholds) -> Rates:
+def rates(cases: Sequence[dict], thresholds: Thresholds, *,
+          parsed: Sequence[tuple[list[_Stored], list[_Stored]]] | None = None) -> Rates:
+    """What ``thresholds`` give on the stored ``cases`` (``parsed``: their ``_scores``, read once for a grid)."""
+    parsed = [_scores(c) for c in cases] if parsed is None else parsed
     top1 = [0, 0]
     both = [0, 0]
     none = [0, 0]
     outside = [0, 0]
     spurious = [0, 0]
-    for c in cases:
-        answer, found = rederive(c, thresholds)
+    for c, stored in zip(cases, parsed):
+        answer, found = rederive(c, thresholds, parsed=stored)
         if c["kind"] in ("one", "two"):
             spurious[0] += sum(f not in c["truth"] for f in found)
             spurious[1] += len(found)
@@ -221,6 +226,7 @@ def calibrate(cases: Sequence[dict], *, none_rate: float = 0.95,
     grid = GRID if grid is None else grid
     names = [n for n in grid if n not in MARGINS]
     gains, extra, lefts = absorbed(cases), spurious(cases), explained(cases)
+    parsed = [_scores(c) for c in cases]
     default = Thresholds()
     best_key, best = None, None
     for margins in itertools.product(*(grid.get(m, (None,)) for m in MARGINS)):
@@ -234,7 +240,7 @@ def calibrate(cases: Sequence[dict], *, none_rate: float = 0.95,
             chosen["tighter"] = () if tight is None else tighter_for(lefts, chosen.get("leftover", default.leftover),
                                                                      tight)
             t = dataclasses.replace(default, **chosen)
-            r = rates(cases, t)
+            r = rates(cases, t, parsed=parsed)
             admissible = Rates._f(r.none) >= none_rate
             wrong = r.spurious[0] / r.spurious[1] if r.spurious[1] else 0.0
             key = (admissible, Rates._f(r.top1) + 0.25 * (Rates._f(r.both) + Rates._f(r.outside) - wrong),

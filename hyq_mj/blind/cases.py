@@ -106,6 +106,19 @@ def truth(name: str, rng: np.random.Generator) -> Truth:
     raise ValueError(f"no hidden form for {name!r}")
 
 
+def _bristles() -> tuple[Effect, ...]:
+    return (fx.LuGre(sigma0=(STIFF_BRISTLES, STIFF_BRISTLES), sigma1=(0.0, 0.0)),)
+
+
+def alone(c: Case, t: Truth) -> Synthesis:
+    """The synthesis of ``c`` with ``t`` the only hidden effect (its records and the bristles of every case; no
+    valve play unless ``t`` is it): what ``synth.detectability`` of one truth of a two-effect case is taken on."""
+    if t not in c.truths:
+        raise ValueError(f"{t.label} is not a hidden effect of case {c.seed}")
+    play = c.synthesis.hysteresis if t.name == "valve_hysteresis" else 0.0
+    return dataclasses.replace(c.synthesis, effects=fx.merged(t.records) + _bristles(), hysteresis=play)
+
+
 def case(seed: int, *, duration: float = 4.0, kinds: tuple[str, ...] = KINDS) -> Case:
     """The case of ``seed`` (the same seed and ``kinds``, the same case), of one of ``kinds`` (drawn with the
     ``WEIGHTS`` of those kinds; a calibration run asks for ``("none",)``)."""
@@ -126,8 +139,7 @@ def case(seed: int, *, duration: float = 4.0, kinds: tuple[str, ...] = KINDS) ->
     elif kind == "outside":
         play = float(np.exp(rng.uniform(np.log(0.03), np.log(0.1))))
         truths = (Truth("valve_hysteresis", None, None, play, (), False),)
-    bristles = (fx.LuGre(sigma0=(STIFF_BRISTLES, STIFF_BRISTLES), sigma1=(0.0, 0.0)),)
-    records = fx.merged(r for t in truths for r in t.records) + bristles
+    records = fx.merged(r for t in truths for r in t.records) + _bristles()
     excitation = str(rng.choice(EXCITATIONS + ("mix",)))
     return Case(seed=seed, kind=kind, truths=truths,
                 synthesis=Synthesis(excitation=excitation, duration=duration, effects=records, hysteresis=play,

@@ -10,6 +10,10 @@ from hyq_mj.blind.cases import Case
 from hyq_mj.diagnose.run import Diagnosis
 
 
+DETECTABLE = 1.0
+"""A detectability (``synth.detectability``, noise units) below this moves the signals less than the sensors' own
+noise: such a case is reported apart (no method can be asked to find it)."""
+
 IDENTIFIED = 0.05
 """A fitted magnitude whose own relative std is at most this is identified by the recording (its 3-std band is
 within 15 %)."""
@@ -37,6 +41,8 @@ class Outcome:
       detectability: ``synth.detectability`` of the case (mean squared change of the signals, noise units).
       excitation: the lab excitation of the recording.
       spreads: the fit's own relative std (Gauss-Newton) of each magnitude in ``errors``, by label.
+      alone: for two-effect cases, each truth's own detectability (the case with only that effect hidden), by
+        label: a second effect can be too small to be seen at all.
     """
 
     seed: int
@@ -56,13 +62,24 @@ class Outcome:
     detectability: float = float("nan")
     excitation: str = ""
     spreads: dict[str, float] = dataclasses.field(default_factory=dict)
+    alone: dict[str, float] = dataclasses.field(default_factory=dict)
+
+    @property
+    def seen(self) -> bool:
+        """Whether the hidden physics moves the signals by at least the sensors' noise (``DETECTABLE``): for a
+        two-effect case, each effect alone."""
+        if not np.isfinite(self.detectability) or self.detectability < DETECTABLE:
+            return False
+        return all(v >= DETECTABLE for v in self.alone.values())
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
 
 
-def judge(case: Case, d: Diagnosis, *, detectability: float = float("nan")) -> Outcome:
-    """The outcome of diagnosis ``d`` of ``case`` (``detectability``: ``synth.detectability`` of it)."""
+def judge(case: Case, d: Diagnosis, *, detectability: float = float("nan"),
+          alone: dict[str, float] | None = None) -> Outcome:
+    """The outcome of diagnosis ``d`` of ``case`` (``detectability``: ``synth.detectability`` of it; ``alone``:
+    that of each of its truths alone, by label)."""
     labels = tuple(t.label for t in case.truths)
     found = tuple(c.label for c in d.selected.fit.candidates) if d.verdict == "found" and d.selected else ()
     ranking = tuple(s.fit.label for s in d.ranking)
@@ -93,17 +110,20 @@ def judge(case: Case, d: Diagnosis, *, detectability: float = float("nan")) -> O
                    top1=top1, top3=top3, both=both, errors=errors,
                    nrmse_before=float(np.mean(list(before.values()))), nrmse_after=float(np.mean(list(after.values()))),
                    elapsed_s=d.elapsed_s, scores=scores, detectability=detectability,
-                   excitation=case.synthesis.excitation, spreads=spreads)
+                   excitation=case.synthesis.excitation, spreads=spreads,
+                   alone=dict(alone or {}))
 
 
-def failed(case: Case, error: Exception, elapsed_s: float) -> Outcome:
+def failed(case: Case, error: Exception, elapsed_s: float, *, detectability: float = float("nan"),
+           alone: dict[str, float] | None = None) -> Outcome:
     """The outcome of a case whose diagnosis raised: verdict ``error`` (a miss), the message kept."""
     one = case.kind in ("one", "two")
     return Outcome(seed=case.seed, kind=case.kind, truth=tuple(t.label for t in case.truths), verdict="error",
                    found=(), ranking=(), top1=False if one else None, top3=False if one else None,
                    both=False if case.kind == "two" else None, errors={}, nrmse_before=float("nan"),
                    nrmse_after=float("nan"), elapsed_s=elapsed_s, excitation=case.synthesis.excitation,
-                   scores={"error": {"message": f"{type(error).__name__}: {error}"}})
+                   scores={"error": {"message": f"{type(error).__name__}: {error}"}}, detectability=detectability,
+                   alone=dict(alone or {}))
 
 
 def table(outcomes: list[Outcome]) -> str:
@@ -131,11 +151,15 @@ def table(outcomes: list[Outcome]) -> str:
             mine = [o for o in seen if low <= o.detectability < high]
             lines.append(f"  detectability {low:g} to {high:g} (mean squared change of the signals, noise units): "
                          f"top-1 {rate([o.top1 for o in mine])}, top-3 {rate([o.top3 for o in mine])}")
+    lines.append(f"  where the hidden physics is detectable (>= {DETECTABLE:g}; two effects: each alone): top-1 "
+                 f"{rate([o.top1 for o in outcomes if o.top1 is not None and o.seen])}, top-3 "
+                 f"{rate([o.top3 for o in outcomes if o.top3 is not None and o.seen])}")
     by = sorted({o.excitation for o in outcomes if o.top1 is not None and o.excitation})
     if by:
         lines.append("  top-1 by excitation: " + ", ".join(
             f"{e} {rate([o.top1 for o in outcomes if o.top1 is not None and o.excitation == e])}" for e in by))
-    lines.append(f"both effects found, two-effect cases: {rate([o.both for o in outcomes if o.both is not None])}")
+    lines.append(f"both effects found, two-effect cases: {rate([o.both for o in outcomes if o.both is not None])}; "
+                 f"where each alone is detectable: {rate([o.both for o in outcomes if o.both is not None and o.seen])}")
     lines.append(f"none cases answered none: {rate([o.verdict == 'none' for o in outcomes if o.kind == 'none'])}; "
                  f"false findings on none cases: {rate([o.verdict == 'found' for o in outcomes if o.kind == 'none'])}")
     lines.append(f"one-effect findings with a spurious second effect: "

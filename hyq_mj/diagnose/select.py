@@ -31,18 +31,19 @@ from hyq_mj.diagnose.fit import Fit, Windowset, equivalent, window_cost
 
 @dataclasses.dataclass(frozen=True)
 class Thresholds:
-    """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on 215 tuning cases (seeds
-    2000-2199, each hundred reported once and then tuned on; ``none`` cases 500-509; outside-library cases 600-604: 45
-    ``none``, 27 outside, 143 with effects; the 45 ``none`` cases rerun on the code with the air's pressure steps and
-    the encoder offset read into the start sample, the others from the code before): every ``none`` case ``none``,
-    top-1 73 %, both effects 32 %, outside ``unexplained`` 44 %, 7 % of the names wrong. Each per-candidate table comes
-    from those cases:
+    """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on 397 tuning cases (seeds
+    2000-2399, each hundred reported once and then tuned on, without the ``none`` cases of the runs before the air's
+    pressure steps and the encoder offset in the start sample, whose 45 ``none`` cases of 500-509 and 2000-2199 were
+    rerun on that code; outside-library cases 600-604: 69 ``none``, 39 outside, 289 with effects): every
+    ``none`` case ``none``, top-1 73 %, both effects 34 %, outside ``unexplained`` 33 %, 17 % of the names wrong. Each
+    per-candidate table comes from those cases:
 
     - ``stricter``: a candidate that removed much of a ``none`` case's residual (model-form: LuGre bristles
       resolved at the finer step, which the static friction law lacks) is held to just above its largest such gain
-      plus 0.02 (a bulk modulus removed up to 0.80 of a ``none`` walking cycle's residual);
-    - ``partners``: a second effect that removed much of what a right first finding left, where it was not
-      hidden, needs just above that plus 0.1 (a bulk modulus, never accepted: it removed up to 0.92);
+      (a bulk modulus removed up to 0.80 of a ``none`` walking cycle's residual);
+    - ``partners`` (empty: on these cases a partner's own minimum turned down more true partners than it stopped
+      false ones): a second effect that removed much of what a right first finding left, where it was not hidden,
+      would need just above that;
     - ``tighter``: a finding of a candidate that left little when it was the hidden effect must leave at most
       twice its largest such leftover (a valve overlap left at most 0.17: one that leaves more has fitted a play).
 
@@ -64,17 +65,15 @@ class Thresholds:
     """
 
     minimum: float = 0.2
-    stricter: tuple[tuple[str, float], ...] = (("bulk_modulus", 0.83), ("encoder_offset", 0.59),
-                                               ("entrained_air", 0.34), ("friction", 0.52),
-                                               ("internal_leakage", 0.42), ("spool_bandwidth", 0.32),
-                                               ("supply_droop", 0.4))
-    pair: float = 0.5
+    stricter: tuple[tuple[str, float], ...] = (("bulk_modulus", 0.81), ("encoder_offset", 0.57),
+                                               ("entrained_air", 0.33), ("friction", 0.5),
+                                               ("internal_leakage", 0.4), ("spool_bandwidth", 0.3),
+                                               ("supply_droop", 0.41))
+    pair: float = 0.4
     leftover: float = 0.6
-    partners: tuple[tuple[str, float], ...] = (("bulk_modulus", 1.0), ("encoder_offset", 0.91),
-                                               ("external_leakage", 0.83), ("friction", 0.91), ("payload_mass", 0.7),
-                                               ("spool_bandwidth", 0.73), ("valve_overlap", 0.78))
+    partners: tuple[tuple[str, float], ...] = ()
     tighter: tuple[tuple[str, float], ...] = (("bulk_modulus", 0.42), ("external_leakage", 0.43),
-                                              ("internal_leakage", 0.3), ("sensor_delay", 0.58),
+                                              ("internal_leakage", 0.3), ("sensor_delay", 0.59),
                                               ("valve_overlap", 0.35))
     floor: float = 4.0
     structure: float = 1e6
