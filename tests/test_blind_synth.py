@@ -66,3 +66,18 @@ def test_each_truth_of_a_two_effect_case_alone_and_the_detectable_subset():
     assert not Outcome(**base, detectability=10.0, alone={first.label: 5.0, second.label: DETECTABLE / 2}).seen
     assert not Outcome(**base, detectability=0.5).seen
     assert not Outcome(**base).seen  # no detectability measured
+    assert not Outcome(**base, detectability=10.0).seen  # a two-effect case whose effects alone were not measured
+
+
+def test_a_results_file_loads_back_into_the_outcomes_it_was_written_from(tmp_path):
+    import json
+
+    from hyq_mj.blind.score import Outcome, load, table
+
+    one = Outcome(seed=7, kind="one", truth=("friction[knee]",), verdict="found", found=("friction[knee]",),
+                  ranking=("friction[knee]", "bulk_modulus"), top1=True, top3=True, both=None,
+                  errors={}, nrmse_before=0.5, nrmse_after=0.1, elapsed_s=3.0, detectability=2e5, excitation="walk")
+    path = tmp_path / "results.json"
+    path.write_text(json.dumps([one.as_dict()]))
+    assert load(path) == [one]
+    assert "top-1 correct (effect and place), one- and two-effect cases: 100 % (1/1)" in table(load(path))

@@ -67,8 +67,10 @@ class Outcome:
     @property
     def seen(self) -> bool:
         """Whether the hidden physics moves the signals by at least the sensors' noise (``DETECTABLE``): for a
-        two-effect case, each effect alone."""
+        two-effect case, each effect alone (unknown, and so False, where a run did not measure that)."""
         if not np.isfinite(self.detectability) or self.detectability < DETECTABLE:
+            return False
+        if len(self.truth) > 1 and len(self.alone) < len(self.truth):
             return False
         return all(v >= DETECTABLE for v in self.alone.values())
 
@@ -126,6 +128,17 @@ def failed(case: Case, error: Exception, elapsed_s: float, *, detectability: flo
                    alone=dict(alone or {}))
 
 
+def load(path) -> list[Outcome]:
+    """The outcomes a blind run's ``results.json`` at ``path`` holds (as ``Outcome.as_dict`` wrote them)."""
+    import json
+    import pathlib
+
+    rows = json.loads(pathlib.Path(path).read_text(encoding="utf-8"))
+    names = {f.name for f in dataclasses.fields(Outcome)}
+    return [Outcome(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in row.items() if k in names})
+            for row in rows]
+
+
 def table(outcomes: list[Outcome]) -> str:
     """The benchmark's summary: confusion matrix, accuracies, false findings, parameter errors, NRMSE, times."""
     lines = []
@@ -166,7 +179,8 @@ def table(outcomes: list[Outcome]) -> str:
                  f"{rate([len(o.found) > 1 for o in outcomes if o.kind == 'one' and o.found])}; wrong effects named in all "
                  f"findings: {rate([f not in o.truth for o in outcomes if o.found for f in o.found])}")
     lines.append(f"outside-library cases answered unexplained: "
-                 f"{rate([o.verdict == 'unexplained' for o in outcomes if o.kind == 'outside'])}")
+                 f"{rate([o.verdict == 'unexplained' for o in outcomes if o.kind == 'outside'])}; where detectable: "
+                 f"{rate([o.verdict == 'unexplained' for o in outcomes if o.kind == 'outside' and o.seen])}")
     errs = [e for o in outcomes for e in o.errors.values()]
     if errs:
         lines.append(f"fitted magnitude error where the law is the candidate's: median {100 * np.median(errs):.1f} %, "
