@@ -81,3 +81,20 @@ def test_a_results_file_loads_back_into_the_outcomes_it_was_written_from(tmp_pat
     path.write_text(json.dumps([one.as_dict()]))
     assert load(path) == [one]
     assert "top-1 correct (effect and place), one- and two-effect cases: 100 % (1/1)" in table(load(path))
+
+
+def test_the_papers_lab_loop_opens_the_overlapped_valve_more_than_the_p_loop(capsys):
+    from hyq_mj.hydraulics.valve import ValveParams
+
+    closed = min(ValveParams().overlaps)  # below this command the spool has not left the overlap
+    spec = Synthesis(excitation="chirp", duration=1.0, fine=False, seed=3)
+    p_loop, paper = synthesise(spec), synthesise(dataclasses.replace(spec, controller="paper"))
+    opened = [float(np.mean(np.abs(r.u) > closed)) for r in (p_loop, paper)]
+    assert opened[1] > opened[0] + 0.1, opened
+    assert paper.metadata.controller == "pid+deadband"
+    with pytest.raises(ValueError, match="controller must be one of p, paper"):
+        synthesise(dataclasses.replace(spec, controller="pi"))
+    assert blind_cli.main(["--controller", "pi"]) == 2
+    assert "--controller must be one of p,paper" in capsys.readouterr().err
+    job = blind_cli._Job(seed=3, duration=1.0, fast=True, controller="paper")
+    assert job.case().synthesis.controller == "paper"

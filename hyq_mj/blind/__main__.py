@@ -1,5 +1,5 @@
 """``python -m hyq_mj.blind [--cases N] [--seed S] [--kinds K,...] [--out DIR] [--duration T] [--scheduler ADDRESS]
-[--workers N] [--angles-only]``:
+[--workers N] [--angles-only] [--controller p|paper]``:
 the blind benchmark.
 
 The cases run one after the other in this process by default; with ``--scheduler`` (a running Dask cluster) or
@@ -34,6 +34,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", help="a new (or empty) folder for the recordings and results.json")
     p.add_argument("--angles-only", action="store_true",
                    help="record no pressures (a leg with encoders only): the diagnosis runs on the angles alone")
+    p.add_argument("--controller", default="p",
+                   help="the lab loop the recordings are made under: p (default; the thresholds are calibrated on it) "
+                        "or paper (the paper's PID 2 with the inverse dead band of the valve's overlap)")
     p.add_argument("--fast", action="store_true",
                    help="fewer fits per diagnosis (two candidates in full, one refit, one pair): for CI")
     p.add_argument("--scheduler", metavar="ADDRESS", help="one task per case on the running Dask scheduler at ADDRESS")
@@ -49,6 +52,12 @@ def main(argv: list[str] | None = None) -> int:
     kinds = tuple(k.strip() for k in args.kinds.split(",") if k.strip())
     if not kinds or any(k not in KINDS for k in kinds):
         sys.stderr.write(f"{prog}: error: --kinds must be some of {','.join(KINDS)}, got {args.kinds!r}\n")
+        return 2
+    from hyq_mj.blind.synth import CONTROLLERS
+
+    if args.controller not in CONTROLLERS:
+        sys.stderr.write(f"{prog}: error: --controller must be one of {','.join(CONTROLLERS)}, got "
+                         f"{args.controller!r}\n")
         return 2
     out = pathlib.Path(args.out) if args.out else None
     if out is not None:
@@ -70,8 +79,8 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"{prog}: error: {error}\n")
         return 2
     seeds = list(range(args.seed, args.seed + args.cases))
-    jobs = [_Job(seed=s, duration=args.duration, fast=args.fast, kinds=kinds, pressures=not args.angles_only)
-            for s in seeds]
+    jobs = [_Job(seed=s, duration=args.duration, fast=args.fast, kinds=kinds, pressures=not args.angles_only,
+                 controller=args.controller) for s in seeds]
     found: dict[int, object] = {}
     t0 = time.perf_counter()
 
@@ -113,15 +122,16 @@ class _Job:
     fast: bool
     kinds: tuple[str, ...] = ("one", "two", "none", "outside")
     pressures: bool = True
+    controller: str = "p"
 
     def case(self) -> Case:
-        """The job's blind case (its recording without pressures unless ``pressures``)."""
+        """The job's blind case (its recording without pressures unless ``pressures``, under the lab loop
+        ``controller``)."""
         from hyq_mj.blind.cases import case
 
         c = case(self.seed, duration=self.duration, kinds=self.kinds)
-        if self.pressures:
-            return c
-        return dataclasses.replace(c, synthesis=dataclasses.replace(c.synthesis, pressures=False))
+        return dataclasses.replace(c, synthesis=dataclasses.replace(c.synthesis, pressures=self.pressures,
+                                                                    controller=self.controller))
 
 
 def _one_case(job: _Job) -> tuple:

@@ -19,6 +19,11 @@ EXCITATIONS = ("hold", "walk", "chirp", "steps")
 POLARITY = np.array([1.0, -1.0])  # sign of dq/du (hip, knee): Simulator.polarity
 GAIN = np.array([2.0, 2.0])  # normalised command per rad of error
 HOME = np.radians([-30.0, 60.0])  # rad: a pose in both joints' ranges, the middle of the lab excitations
+CONTROLLERS = ("p", "paper")
+"""The lab loops: ``"p"``, a P loop of ``GAIN`` on the command (what the thresholds are calibrated on; behind the
+valve's 25 % overlap it leaves the valve closed on holds and through most of every motion), and ``"paper"``, the
+paper's PID 2 (Table 2 with §5's scale factors, ``control.paper``) through the inverse dead band of the nominal
+overlaps (§5, ``control.deadband``)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -39,6 +44,7 @@ class Synthesis:
       seed: the noise seed and the excitation's phase.
       fine: simulate at 0.1 ms with two hydraulic substeps (else at the model's 1 ms).
       pressures: record the chamber and supply pressures (else angles only).
+      controller: the lab loop, one of ``CONTROLLERS``.
     """
 
     excitation: str = "mix"
@@ -51,6 +57,7 @@ class Synthesis:
     seed: int = 0
     fine: bool = True
     pressures: bool = True
+    controller: str = "p"
 
 
 def reference(excitation: str, t: np.ndarray, *, seed: int = 0) -> np.ndarray:
@@ -94,6 +101,8 @@ def _smoothed(ref: np.ndarray, width: int = 60) -> np.ndarray:
 def synthesise(spec: Synthesis) -> Recording:
     """The recording ``spec`` describes (a ``Recording`` with time, commands, angles, references and, unless
     ``spec.pressures`` is False, the chamber and supply pressures)."""
+    if spec.controller not in CONTROLLERS:
+        raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, got {spec.controller!r}")
     n = int(round(spec.duration / CONTROL_TIMESTEP))
     t = np.arange(1, n + 1) * CONTROL_TIMESTEP
     ref = reference(spec.excitation, t, seed=spec.seed)
@@ -104,9 +113,10 @@ def synthesise(spec: Synthesis) -> Recording:
     issued = np.zeros((n, 2))  # what the controller commanded (the recording's u)
     played = np.zeros(2)  # the output of the valve's play
     half = 0.5 * spec.hysteresis
+    loop = _loop(spec.controller)
 
     def policy(k: int, measured) -> np.ndarray:
-        u = np.clip(POLARITY * GAIN * (ref[k] - measured.q[0, -1]), -1.0, 1.0)
+        u = loop(ref[k] - measured.q[0, -1])
         issued[k] = u
         reach = issued[k - delay] if k >= delay else np.zeros(2)
         played[:] = np.clip(played, reach - half, reach + half)
@@ -119,7 +129,22 @@ def synthesise(spec: Synthesis) -> Recording:
         pressures=np.maximum(seen.pressures[0], 0.0) if spec.pressures else None,  # a sensor reads no less than 0
         supply_pressure=np.maximum(seen.supply_pressure[0], 0.0) if spec.pressures else None,
         reference=ref,
-        metadata=Metadata(scene="fixed", controller="p", sensors=("synthetic",)))
+        metadata=Metadata(scene="fixed", controller="p" if spec.controller == "p" else "pid+deadband",
+                          sensors=("synthetic",)))
+
+
+def _loop(controller: str):
+    """The lab loop ``controller``: a function of the measured error (2,) rad to the valve commands (2,)."""
+    if controller == "p":
+        return lambda error: np.clip(POLARITY * GAIN * error, -1.0, 1.0)
+    from hyq_mj.control.deadband import InverseDeadband
+    from hyq_mj.control.paper import CLASSIC, scaled_table
+    from hyq_mj.control.pid import DigitalPID
+    from hyq_mj.hydraulics.valve import ValveParams
+
+    pid = DigitalPID(scaled_table()[CLASSIC], CONTROL_TIMESTEP, limit=1.0)
+    compensate = InverseDeadband(ValveParams())
+    return lambda error: compensate(POLARITY * pid(error))
 
 
 ANGLE_STD = 2 * np.pi / Synthesis.counts / np.sqrt(12.0)  # rad: the default encoder's quantisation noise std
