@@ -5,8 +5,9 @@ the blind benchmark.
 The cases run one after the other in this process by default; with ``--scheduler`` (a running Dask cluster) or
 ``--workers N`` (an embedded cluster of N processes) each case is one task there (``hyq_mj.sweep.cluster``).
 
-Seeds below 2400 are the tuning range (the thresholds were looked at on them: 1000-1099 and each hundred from 2000
-to 2399 were reported once, then joined it); the default ``--seed 2400`` reports on cases the thresholds never saw.
+Seeds below 2600 have been looked at (the thresholds were tuned on 1000-1099 and each hundred from 2000 to 2399,
+each reported once first; 2400-2499 were reported once, 2500-2519 run once under the paper's loop); the default
+``--seed 2600`` reports on cases no one has seen.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
 def main(argv: list[str] | None = None) -> int:
     p = Parser(prog="python -m hyq_mj.blind", description=__doc__)
     p.add_argument("--cases", type=int, default=10, help="number of cases (default 10)")
-    p.add_argument("--seed", type=int, default=2400, help="first case's seed (default 2400: the reported range)")
+    p.add_argument("--seed", type=int, default=2600, help="first case's seed (default 2600: the reported range)")
     p.add_argument("--duration", type=float, default=4.0, help="seconds per recording (default 4)")
     p.add_argument("--kinds", default="one,two,none,outside",
                    help="the kinds of case to draw, comma-separated (default all: one,two,none,outside)")

@@ -1,7 +1,7 @@
 """Calibrating the verdict's thresholds on the blind benchmark's tuning cases.
 
 ``python -m hyq_mj.blind.calibrate RESULTS.json [...] [--none-rate R]`` reads the ``results.json`` of blind runs on
-tuning seeds (below ``REPORTED``, 2400), re-derives every case's verdict from the held-out scores it stored (each
+tuning seeds (below ``REPORTED``, 2600), re-derives every case's verdict from the held-out scores it stored (each
 candidate's and each pair's ``score``, ``left``, ``floor``, ``before``) under each set of thresholds of a grid, and
 prints the set that names the most hidden effects first, with a quarter weight each for finding both effects of
 two-effect cases, answering ``unexplained`` for outside-library effects and not naming wrong effects, while
@@ -32,9 +32,10 @@ from typing import Iterable, Sequence
 
 from hyq_mj.diagnose.select import Thresholds, accept_pair, first_finding, verdict
 
-REPORTED = 2400
-"""Seeds from here on are the reported ones (seeds 1000-1099, 2000-2099, 2100-2199, 2200-2299 and 2300-2399 were
-each reported once, then joined the tuning set)."""
+REPORTED = 2600
+"""Seeds from here on are the reported ones (seeds 1000-1099 and each hundred from 2000 to 2399 were reported once,
+then joined the tuning set; 2400-2499 were reported once and 2500-2519 run once under the paper's lab loop, and may
+join it)."""
 GRID = {
     "minimum": (0.2, 0.3, 0.4, 0.5, 0.6),
     "margin": (0.0, 0.02, 0.05),
