@@ -34,13 +34,10 @@ import numpy as np
 from hyq_mj.baselines import compare as C
 from hyq_mj.baselines.actuator_net import NetOptions
 from hyq_mj.blind.cases import REFERENCE_DROP, STIFF_BRISTLES
-from hyq_mj.blind.synth import GAIN, POLARITY, Synthesis, reference, synthesise
+from hyq_mj.blind.synth import Synthesis, reference, synthesise
 from hyq_mj.engine import effects as fx
-from hyq_mj.engine.effects.sensors import SensorNoise
-from hyq_mj.engine.engine import Engine
-from hyq_mj.engine.rollout import InitialState, closed_loop, sensed
 from hyq_mj.leg.scenes import CONTROL_TIMESTEP
-from hyq_mj.recordings.base import Metadata, Recording
+from hyq_mj.recordings.base import Recording
 
 BRISTLES = fx.LuGre(sigma0=(STIFF_BRISTLES, STIFF_BRISTLES), sigma1=(0.0, 0.0))
 SCENARIOS = {
@@ -76,22 +73,7 @@ def chirps_and_steps(duration: float, segment: float, seed: int) -> np.ndarray:
 def synthesise_reference(ref: np.ndarray, effects: tuple, seed: int) -> Recording:
     """``hyq_mj.blind.synth.synthesise``'s recording (0.1 ms, two hydraulic substeps, its position loop, sensor
     noise and quantisation) for a given reference (T, 2) rad."""
-    spec = Synthesis(seed=seed)
-    n = ref.shape[0]
-    t = np.arange(1, n + 1) * CONTROL_TIMESTEP
-    noise = SensorNoise(pressure_std=spec.pressure_std, counts=spec.counts, seed=seed)
-    engine = Engine("fixed", 1, effects=tuple(effects) + (noise,), timestep=1e-4, hydraulic_substeps=2)
-    issued = np.zeros((n, 2))
-
-    def policy(k: int, measured) -> np.ndarray:
-        issued[k] = np.clip(POLARITY * GAIN * (ref[k] - measured.q[0, -1]), -1.0, 1.0)
-        return issued[k]
-
-    traj = closed_loop(policy, n, engine=engine, initial=InitialState(q=ref[0]), history=2)
-    seen = sensed(traj, engine)
-    return Recording(time=t, u=issued, q=seen.q[0], pressures=np.maximum(seen.pressures[0], 0.0),
-                     supply_pressure=np.maximum(seen.supply_pressure[0], 0.0), reference=ref,
-                     metadata=Metadata(scene="fixed", controller="p", sensors=("synthetic",)))
+    return synthesise(Synthesis(seed=seed, effects=tuple(effects)), ref=ref)
 
 
 def main() -> None:

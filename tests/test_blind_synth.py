@@ -51,15 +51,14 @@ def test_each_truth_of_a_two_effect_case_alone_and_the_detectable_subset():
     from hyq_mj.blind.cases import alone
     from hyq_mj.blind.score import DETECTABLE, Outcome
 
-    two = next(c for c in (case(s, kinds=("two",), duration=0.6) for s in range(20)))
+    two = case(0, kinds=("two",), duration=0.6)
     first, second = two.truths
     only = alone(two, first)
     assert set(map(type, only.effects)) == {type(r) for r in first.records} | {fx.LuGre}
     assert only.hysteresis == 0.0 and only.excitation == two.synthesis.excitation
     with pytest.raises(ValueError, match="is not a hidden effect"):
         alone(case(1, kinds=("one",)), second)
-    quiet = dataclasses.replace(only, fine=False)
-    assert detectability(quiet) > 0.0
+    assert detectability(only) > 0.0
     base = dict(seed=0, kind="two", truth=(first.label, second.label), verdict="none", found=(), ranking=(),
                 top1=False, top3=False, both=False, errors={}, nrmse_before=1.0, nrmse_after=1.0, elapsed_s=1.0)
     assert Outcome(**base, detectability=10.0, alone={first.label: 5.0, second.label: 2.0}).seen
@@ -81,6 +80,9 @@ def test_a_results_file_loads_back_into_the_outcomes_it_was_written_from(tmp_pat
     path.write_text(json.dumps([one.as_dict()]))
     assert load(path) == [one]
     assert "top-1 correct (effect and place), one- and two-effect cases: 100 % (1/1)" in table(load(path))
+    path.write_text(json.dumps([{"seed": 7}]))
+    with pytest.raises(ValueError, match="results.json: not a blind run's results"):
+        load(path)
 
 
 def test_the_papers_lab_loop_opens_the_overlapped_valve_more_than_the_p_loop(capsys):
@@ -98,3 +100,12 @@ def test_the_papers_lab_loop_opens_the_overlapped_valve_more_than_the_p_loop(cap
     assert "--controller must be one of p,paper" in capsys.readouterr().err
     job = blind_cli._Job(seed=3, duration=1.0, fast=True, controller="paper")
     assert job.case().synthesis.controller == "paper"
+
+
+def test_a_given_reference_replaces_the_excitation():
+    ref = np.tile([-0.5, 1.0], (300, 1))
+    r = synthesise(SHORT, ref=ref)
+    np.testing.assert_array_equal(r.reference, ref)
+    assert r.time.shape == (300,)
+    with pytest.raises(ValueError, match=r"ref must be a finite \(T, 2\) array"):
+        synthesise(SHORT, ref=np.zeros((10, 3)))

@@ -135,8 +135,11 @@ def load(path) -> list[Outcome]:
 
     rows = json.loads(pathlib.Path(path).read_text(encoding="utf-8"))
     names = {f.name for f in dataclasses.fields(Outcome)}
-    return [Outcome(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in row.items() if k in names})
-            for row in rows]
+    try:
+        return [Outcome(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in row.items() if k in names})
+                for row in rows]
+    except (TypeError, AttributeError) as error:
+        raise ValueError(f"{path}: not a blind run's results.json ({error})") from None
 
 
 def table(outcomes: list[Outcome]) -> str:

@@ -98,14 +98,19 @@ def _smoothed(ref: np.ndarray, width: int = 60) -> np.ndarray:
     return out[width:-width]
 
 
-def synthesise(spec: Synthesis) -> Recording:
+def synthesise(spec: Synthesis, *, ref: np.ndarray | None = None) -> Recording:
     """The recording ``spec`` describes (a ``Recording`` with time, commands, angles, references and, unless
-    ``spec.pressures`` is False, the chamber and supply pressures)."""
+    ``spec.pressures`` is False, the chamber and supply pressures); with ``ref`` (T, 2) rad, that reference instead
+    of ``spec``'s excitation and duration."""
     if spec.controller not in CONTROLLERS:
         raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, got {spec.controller!r}")
-    n = int(round(spec.duration / CONTROL_TIMESTEP))
+    if ref is not None:
+        ref = np.asarray(ref, dtype=float)
+        if ref.ndim != 2 or ref.shape[1] != 2 or ref.shape[0] < 1 or not np.all(np.isfinite(ref)):
+            raise ValueError(f"ref must be a finite (T, 2) array of joint angles in rad, got shape {ref.shape}")
+    n = int(round(spec.duration / CONTROL_TIMESTEP)) if ref is None else ref.shape[0]
     t = np.arange(1, n + 1) * CONTROL_TIMESTEP
-    ref = reference(spec.excitation, t, seed=spec.seed)
+    ref = reference(spec.excitation, t, seed=spec.seed) if ref is None else ref
     delay = int(round(spec.dead_time / CONTROL_TIMESTEP))
     kwargs = dict(timestep=1e-4, hydraulic_substeps=2) if spec.fine else {}
     noise = SensorNoise(pressure_std=spec.pressure_std, counts=spec.counts, seed=spec.seed)
