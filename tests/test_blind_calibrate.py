@@ -84,7 +84,14 @@ def test_cli_refuses_reported_seeds_and_bad_files(tmp_path, capsys):
     good = tmp_path / "g.json"
     good.write_text(json.dumps([FOUND, WEAK, PAIR]))
     assert main([str(good)]) == 0
-    assert "chosen minimum=" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "chosen minimum=" in out and "under the p loop" in out
+    paper = tmp_path / "paper.json"
+    paper.write_text(json.dumps([dict(c, controller="paper") for c in (FOUND, WEAK, PAIR)]))
+    assert main([str(good), str(paper)]) == 2  # a file without the field was made under the P loop
+    assert "mix lab loops (p in " in capsys.readouterr().err
+    assert main([str(paper)]) == 0
+    assert "under the paper loop" in capsys.readouterr().out
 
 
 def test_a_stricter_partner_needs_its_own_minimum_of_what_the_first_left():
@@ -101,12 +108,13 @@ def test_the_default_thresholds_are_what_the_stored_tuning_runs_give():
     import pathlib
 
     stored = sorted((pathlib.Path(__file__).parent.parent / "benchmarks" / "blind").glob("tuning-*.json"))
-    assert len(stored) == 6
+    assert len(stored) == 4
     cases = [c for path in stored for c in json.loads(path.read_text(encoding="utf-8"))]
-    assert len(cases) == 397 and max(c["seed"] for c in cases) < 2400
+    assert len(cases) == 170 and max(c["seed"] for c in cases) < 2600
+    assert {c["controller"] for c in cases} == {"paper"}  # the blind benchmark's default loop
     t, r = calibrate(cases)
     assert t == Thresholds()
-    assert r.none == (69, 69)
+    assert r.none == (40, 40)
 
 
 def test_a_second_effect_that_absorbs_what_a_right_finding_leaves_needs_more():

@@ -80,6 +80,11 @@ def test_a_results_file_loads_back_into_the_outcomes_it_was_written_from(tmp_pat
     path.write_text(json.dumps([one.as_dict()]))
     assert load(path) == [one]
     assert "top-1 correct (effect and place), one- and two-effect cases: 100 % (1/1)" in table(load(path))
+    row = one.as_dict()
+    del row["controller"]  # results stored before the field: all made under the P loop
+    path.write_text(json.dumps([row, dict(one.as_dict(), controller="paper")]))
+    assert [o.controller for o in load(path)] == ["p", "paper"]
+    assert "recordings made under the lab loop(s): p, paper" in table(load(path))
     path.write_text(json.dumps([{"seed": 7}]))
     with pytest.raises(ValueError, match="results.json: not a blind run's results"):
         load(path)

@@ -80,6 +80,7 @@ def test_blind_cli_runs_end_to_end(capsys, tmp_path) -> None:
     assert blind_cli.main(["--cases", "2", "--seed", "1000", "--duration", "1.5", "--fast", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "confusion matrix" in text and "top-1 correct" in text and "time per recording" in text
-    assert len(json.loads((out / "results.json").read_text(encoding="utf-8"))) == 2
+    stored = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    assert len(stored) == 2 and {c["controller"] for c in stored} == {"paper"}  # the lab's loop by default
     with pytest.raises(SystemExit):
         raise SystemExit(blind_cli.main(["--cases", "0"]))

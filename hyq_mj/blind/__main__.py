@@ -5,9 +5,11 @@ the blind benchmark.
 The cases run one after the other in this process by default; with ``--scheduler`` (a running Dask cluster) or
 ``--workers N`` (an embedded cluster of N processes) each case is one task there (``hyq_mj.sweep.cluster``).
 
-Seeds below 2600 have been looked at (the thresholds were tuned on 1000-1099 and each hundred from 2000 to 2399,
-each reported once first; 2400-2499 were reported once, 2500-2519 run once under the paper's loop); the default
-``--seed 2600`` reports on cases no one has seen.
+The recordings are made under the paper's loop by default (``--controller paper``: its PID 2 through the inverse
+dead band of the valve's overlap, as the lab ran it), on which the thresholds are calibrated (seeds 2500-2599 and
+700-719); ``--controller p`` is the P loop of gain 2 that the benchmark used before (seeds 1000-1099 and 2000-2499,
+with 500-509 and 600-604). Seeds below 2600 have been looked at; the default ``--seed 2600`` reports on cases no
+one has seen.
 """
 
 from __future__ import annotations
@@ -35,9 +37,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", help="a new (or empty) folder for the recordings and results.json")
     p.add_argument("--angles-only", action="store_true",
                    help="record no pressures (a leg with encoders only): the diagnosis runs on the angles alone")
-    p.add_argument("--controller", default="p",
-                   help="the lab loop the recordings are made under: p (default; the thresholds are calibrated on it) "
-                        "or paper (the paper's PID 2 with the inverse dead band of the valve's overlap)")
+    p.add_argument("--controller", default="paper",
+                   help="the lab loop the recordings are made under: paper (default, on which the thresholds are "
+                        "calibrated: the paper's PID 2 with the inverse dead band of the valve's overlap) or p (a P "
+                        "loop of gain 2, the benchmark's loop before)")
     p.add_argument("--fast", action="store_true",
                    help="fewer fits per diagnosis (two candidates in full, one refit, one pair): for CI")
     p.add_argument("--scheduler", metavar="ADDRESS", help="one task per case on the running Dask scheduler at ADDRESS")
@@ -123,7 +126,7 @@ class _Job:
     fast: bool
     kinds: tuple[str, ...] = ("one", "two", "none", "outside")
     pressures: bool = True
-    controller: str = "p"
+    controller: str = "paper"
 
     def case(self) -> Case:
         """The job's blind case (its recording without pressures unless ``pressures``, under the lab loop

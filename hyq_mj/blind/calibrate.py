@@ -1,7 +1,7 @@
 """Calibrating the verdict's thresholds on the blind benchmark's tuning cases.
 
 ``python -m hyq_mj.blind.calibrate RESULTS.json [...] [--none-rate R]`` reads the ``results.json`` of blind runs on
-tuning seeds (below ``REPORTED``, 2600), re-derives every case's verdict from the held-out scores it stored (each
+tuning seeds (below ``REPORTED``, 2600) under one lab loop, re-derives every case's verdict from the held-out scores it stored (each
 candidate's and each pair's ``score``, ``left``, ``floor``, ``before``) under each set of thresholds of a grid, and
 prints the set that names the most hidden effects first, with a quarter weight each for finding both effects of
 two-effect cases, answering ``unexplained`` for outside-library effects and not naming wrong effects, while
@@ -33,22 +33,25 @@ from typing import Iterable, Sequence
 from hyq_mj.diagnose.select import Thresholds, accept_pair, first_finding, verdict
 
 REPORTED = 2600
-"""Seeds from here on are the reported ones (seeds 1000-1099 and each hundred from 2000 to 2399 were reported once,
-then joined the tuning set; 2400-2499 were reported once and 2500-2519 run once under the paper's lab loop, and may
-join it)."""
+"""Seeds from here on are the reported ones. Under the P loop, seeds 1000-1099 and each hundred from 2000 to 2399
+were reported once, then tuned on, and 2400-2499 reported once; under the paper's loop, 2500-2599 and 700-719
+(``none`` only) are the tuning set."""
 GRID = {
     "minimum": (0.2, 0.3, 0.4, 0.5, 0.6),
     "margin": (0.0, 0.02, 0.05),
     "pair": (0.3, 0.4, 0.5, 0.6),
     "leftover": (0.4, 0.5, 0.6),
     "structure": (1e5, 1e6, 1e9),
+    "ceiling": (1e4, 3e4, 1e5, 3e5, 1e6, math.inf),
     "partner_margin": (None, 0.0, 0.05, 0.1),
     "leftover_factor": (None, 2.0, 3.0),
 }
-"""The thresholds tried (``floor`` is held at its default). ``margin`` sets the ``stricter`` minima
+"""The thresholds tried (``floor`` is held at its default; ``ceiling`` is the most a finding may leave, in noise-floor
+units). ``margin`` sets the ``stricter`` minima
 (``stricter_for``), ``partner_margin`` the ``partners`` minima (``partners_for``) and ``leftover_factor`` the
 ``tighter`` leftovers (``tighter_for``; a factor, not a margin: a candidate's few right findings leave fractions
-from 0.01 to 0.4, and the largest of a handful underestimates the next one's); None leaves those out."""
+from 0.004 to 0.4, and the largest of a handful underestimates the next one's: under the paper's loop a right valve
+overlap left at most 0.004, its outside-library play 0.2-0.4); None leaves those out."""
 MARGINS = ("margin", "partner_margin", "leftover_factor")
 
 
@@ -245,7 +248,7 @@ def calibrate(cases: Sequence[dict], *, none_rate: float = 0.95,
             admissible = Rates._f(r.none) >= none_rate
             wrong = r.spurious[0] / r.spurious[1] if r.spurious[1] else 0.0
             key = (admissible, Rates._f(r.top1) + 0.25 * (Rates._f(r.both) + Rates._f(r.outside) - wrong),
-                   t.minimum, -1.0 if margin is None else margin, t.pair, -t.leftover, t.structure,
+                   t.minimum, -1.0 if margin is None else margin, t.pair, -t.leftover, t.structure, -t.ceiling,
                    -1.0 if partner is None else partner, -(1.0 if tight is None else tight))
             if best_key is None or key > best_key:
                 best_key, best = key, (t, r)
@@ -260,6 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--none-rate", type=float, default=0.95, help="least fraction of none cases answered none")
     args = p.parse_args(argv)
     cases: list[dict] = []
+    loops: dict[str, pathlib.Path] = {}  # each lab loop (``controller``; ``p`` where unrecorded): its first file
     for name in args.results:
         path = pathlib.Path(name)
         try:
@@ -283,9 +287,16 @@ def main(argv: list[str] | None = None) -> int:
                              f"(>= {REPORTED}); "
                              "calibrate on tuning seeds only\n")
             return 2
+        for c in loaded:
+            loops.setdefault(c.get("controller", "p"), path)
         cases += loaded
+    if len(loops) > 1:  # the valve opens differently under each loop, and so does what a candidate absorbs
+        sys.stderr.write(f"{p.prog}: error: the results mix lab loops ("
+                         f"{', '.join(f'{k} in {v}' for k, v in sorted(loops.items()))}): calibrate on one loop's "
+                         "runs\n")
+        return 2
     t, r = calibrate(cases, none_rate=args.none_rate)
-    print(f"{len(cases)} tuning cases; default {rates(cases, Thresholds()).line()}")
+    print(f"{len(cases)} tuning cases under the {next(iter(loops))} loop; default {rates(cases, Thresholds()).line()}")
     print(f"largest gains on the none cases: {', '.join(f'{n} {g:.2f}' for n, g in sorted(absorbed(cases).items()))}")
     print(f"largest further gains of a wrong second effect: "
           f"{', '.join(f'{n} {g:.2f}' for n, g in sorted(spurious(cases).items()))}")
@@ -296,7 +307,8 @@ def main(argv: list[str] | None = None) -> int:
         return ", ".join(f"{n} {m}" for n, m in entries) or "none"
 
     print(f"chosen minimum={t.minimum} stricter=({table(t.stricter)}) pair={t.pair} partners=({table(t.partners)}) "
-          f"leftover={t.leftover} tighter=({table(t.tighter)}) structure={t.structure:g}: {r.line()}")
+          f"leftover={t.leftover} tighter=({table(t.tighter)}) structure={t.structure:g} ceiling={t.ceiling:g}: "
+          f"{r.line()}")
     return 0
 
 

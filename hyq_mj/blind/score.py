@@ -43,6 +43,8 @@ class Outcome:
       spreads: the fit's own relative std (Gauss-Newton) of each magnitude in ``errors``, by label.
       alone: for two-effect cases, each truth's own detectability (the case with only that effect hidden), by
         label: a second effect can be too small to be seen at all.
+      controller: the lab loop the recording was made under (``synth.CONTROLLERS``; results stored before this
+        field were all made under ``p``).
     """
 
     seed: int
@@ -63,6 +65,7 @@ class Outcome:
     excitation: str = ""
     spreads: dict[str, float] = dataclasses.field(default_factory=dict)
     alone: dict[str, float] = dataclasses.field(default_factory=dict)
+    controller: str = "p"
 
     @property
     def seen(self) -> bool:
@@ -113,7 +116,7 @@ def judge(case: Case, d: Diagnosis, *, detectability: float = float("nan"),
                    nrmse_before=float(np.mean(list(before.values()))), nrmse_after=float(np.mean(list(after.values()))),
                    elapsed_s=d.elapsed_s, scores=scores, detectability=detectability,
                    excitation=case.synthesis.excitation, spreads=spreads,
-                   alone=dict(alone or {}))
+                   alone=dict(alone or {}), controller=case.synthesis.controller)
 
 
 def failed(case: Case, error: Exception, elapsed_s: float, *, detectability: float = float("nan"),
@@ -125,7 +128,7 @@ def failed(case: Case, error: Exception, elapsed_s: float, *, detectability: flo
                    both=False if case.kind == "two" else None, errors={}, nrmse_before=float("nan"),
                    nrmse_after=float("nan"), elapsed_s=elapsed_s, excitation=case.synthesis.excitation,
                    scores={"error": {"message": f"{type(error).__name__}: {error}"}}, detectability=detectability,
-                   alone=dict(alone or {}))
+                   alone=dict(alone or {}), controller=case.synthesis.controller)
 
 
 def load(path) -> list[Outcome]:
@@ -208,4 +211,5 @@ def table(outcomes: list[Outcome]) -> str:
                      f"{rate([o.nrmse_after <= 0.5 * o.nrmse_before or o.nrmse_after <= floor for o in effect])}")
     times = [o.elapsed_s for o in outcomes]
     lines.append(f"time per recording: median {np.median(times):.1f} s, max {np.max(times):.1f} s")
+    lines.append(f"recordings made under the lab loop(s): {', '.join(sorted({o.controller for o in outcomes}))}")
     return "\n".join(lines)

@@ -31,21 +31,22 @@ from hyq_mj.diagnose.fit import Fit, Windowset, equivalent, window_cost
 
 @dataclasses.dataclass(frozen=True)
 class Thresholds:
-    """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on 397 tuning cases (seeds
-    2000-2399, each hundred reported once and then tuned on, without the ``none`` cases of the runs before the air's
-    pressure steps and the encoder offset in the start sample, whose 45 ``none`` cases of 500-509 and 2000-2199 were
-    rerun on that code; outside-library cases 600-604: 69 ``none``, 39 outside, 289 with effects): every
-    ``none`` case ``none``, top-1 73 %, both effects 34 %, outside ``unexplained`` 33 %, 17 % of the names wrong. Each
-    per-candidate table comes from those cases:
+    """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on the 170 tuning cases of the
+    blind benchmark under the paper's lab loop (``benchmarks/blind/tuning-paper-*.json``: seeds 1100-1149 and
+    2500-2599, and 700-719 ``none`` only; 40 ``none``, 13 outside, 117 with effects): every ``none`` case ``none``,
+    top-1 73 %, both effects 40 %, outside ``unexplained`` 62 %, 17 % of the names wrong. Under that loop the valve
+    opens on the motions and a well-modelled leg's recordings leave at most 1,150 noise units to the nominal model
+    (the P loop's, before: 2.4e4), so one table is left of the three:
 
     - ``stricter``: a candidate that removed much of a ``none`` case's residual (model-form: LuGre bristles
       resolved at the finer step, which the static friction law lacks) is held to just above its largest such gain
-      (a bulk modulus removed up to 0.80 of a ``none`` walking cycle's residual);
-    - ``partners`` (empty: on these cases a partner's own minimum turned down more true partners than it stopped
-      false ones): a second effect that removed much of what a right first finding left, where it was not hidden,
-      would need just above that;
-    - ``tighter``: a finding of a candidate that left little when it was the hidden effect must leave at most
-      twice its largest such leftover (a valve overlap left at most 0.17: one that leaves more has fitted a play).
+      (a bulk modulus removed up to 0.60 of a ``none`` case's residual; every other candidate at most 0.25, under
+      ``minimum``);
+    - ``partners`` (empty): a second effect that removed much of what a right first finding left, where it was not
+      hidden, would need just above that;
+    - ``tighter`` (empty: a right valve overlap once left 0.45): a finding of a candidate that left little when it
+      was the hidden effect would have to leave at most a multiple of its largest such leftover. ``ceiling`` does
+      that work now.
 
     Attributes:
       minimum: the least held-out gain (fraction of the nominal residual removed) that counts as a finding.
@@ -60,30 +61,30 @@ class Thresholds:
       tighter: ``(candidate name, leftover)`` pairs: ... or at most this, for a finding of that candidate (one that,
         when it was the hidden effect, left little: a valve overlap that leaves much has fitted something else).
       floor: ... or when the mean squared residual left is at most this many times the noise floor's (1).
+      ceiling: and never when the mean squared residual left is above this many times the noise floor's: however
+        much of the residual a finding removed, that much structure is left unexplained (under the paper's loop a
+        right finding left at most 4.2e4 noise units on the tuning cases, and the valve overlap fitted to a valve's
+        play 8.5e4 to 5.5e6 on the motions).
       structure: a nominal mean squared residual above this many times the floor is structure that a ``none``
         verdict would ignore: it is ``unexplained`` unless explained.
     """
 
-    minimum: float = 0.2
-    stricter: tuple[tuple[str, float], ...] = (("bulk_modulus", 0.81), ("encoder_offset", 0.57),
-                                               ("entrained_air", 0.33), ("friction", 0.5),
-                                               ("internal_leakage", 0.4), ("spool_bandwidth", 0.3),
-                                               ("supply_droop", 0.41))
-    pair: float = 0.4
+    minimum: float = 0.4
+    stricter: tuple[tuple[str, float], ...] = (("bulk_modulus", 0.61),)
+    pair: float = 0.5
     leftover: float = 0.6
     partners: tuple[tuple[str, float], ...] = ()
-    tighter: tuple[tuple[str, float], ...] = (("bulk_modulus", 0.42), ("external_leakage", 0.43),
-                                              ("internal_leakage", 0.3), ("sensor_delay", 0.59),
-                                              ("valve_overlap", 0.35))
+    tighter: tuple[tuple[str, float], ...] = ()
     floor: float = 4.0
     structure: float = 1e6
+    ceiling: float = 1e4
 
     def __post_init__(self) -> None:
         for name in ("minimum", "pair", "leftover"):
             value = getattr(self, name)
             if not 0.0 <= value <= 1.0:
                 raise ValueError(f"Thresholds.{name} is a fraction of a residual, in [0, 1]; got {value!r}")
-        for name in ("floor", "structure"):
+        for name in ("floor", "structure", "ceiling"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"Thresholds.{name} is a multiple of the noise floor, > 0; got {getattr(self, name)!r}")
         for name in ("stricter", "partners", "tighter"):
@@ -185,7 +186,9 @@ def first_finding(scores: Sequence[Score], thresholds: Thresholds) -> Score | No
 
 def explains(s: Score, thresholds: Thresholds) -> bool:
     """The fit leaves little of the nominal residual (at most ``thresholds.leftover_for`` it), or a residual near
-    the noise floor."""
+    the noise floor; and in either case no more than ``thresholds.ceiling`` times the floor."""
+    if s.after / s.n > thresholds.ceiling:
+        return False
     return (s.after / s.before <= thresholds.leftover_for(s.label)) or (s.after / s.n <= thresholds.floor)
 
 
