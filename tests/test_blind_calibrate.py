@@ -146,3 +146,16 @@ def test_a_finding_that_leaves_more_than_its_candidate_did_when_hidden_is_unexpl
     assert rederive(play, t) == ("unexplained", ())
     assert rederive(FOUND, t) == ("found", ("friction[knee]",))
     assert tighter_for(explained([FOUND]), 0.1, 2.0) == ()  # at or above leftover: no entry
+
+
+def test_a_finding_that_leaves_more_than_the_ceiling_is_unexplained():
+    # a valve overlap fitted to a valve's play: removes 80 % of 1e5 noise units and leaves 2e4
+    play = _case("outside", [], {"valve_overlap[knee]": _s(9000.0, 1e5, 2e4)}, ["valve_overlap[knee]"])
+    open_ = Thresholds(minimum=0.4, stricter=(), tighter=(), ceiling=float("inf"))
+    assert rederive(play, open_) == ("found", ("valve_overlap[knee]",))
+    assert rederive(play, dataclasses.replace(open_, ceiling=1e4)) == ("unexplained", ())
+    assert rederive(play, dataclasses.replace(open_, ceiling=3e4)) == ("found", ("valve_overlap[knee]",))
+    # the floor rule does not override it: a residual near the floor is always below any sensible ceiling
+    assert rederive(FOUND, dataclasses.replace(open_, ceiling=1e4)) == ("found", ("friction[knee]",))
+    with pytest.raises(ValueError, match="Thresholds.ceiling"):
+        Thresholds(ceiling=0.0)

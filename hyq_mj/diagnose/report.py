@@ -102,6 +102,7 @@ def summary(d: Diagnosis, *, source: str) -> dict:
             "conditions": _conditions(d, rows),
             "equations": sorted({EQUATIONS[c.name] for c in s.fit.candidates}) if s is not None else [],
             "residual_left": _number(s.after / s.before) if s is not None else 1.0,
+            "floors_left": _number(s.after / s.n) if s is not None else None,  # mean squared, noise-floor units
             "best_partial": s.fit.label if s is not None else None})
     obs = d.replay.observations
     return {"verdict": d.verdict, "effects": effects, "candidates": cands,
@@ -124,7 +125,8 @@ def sentence(d: Diagnosis, data: dict) -> str:
     if data["verdict"] == "none":
         return "No candidate effect removes enough of the held-out residual: the model agrees with the recording."
     u = data["unexplained"][0]
-    partial = f" (the best candidate, {u['best_partial']}, leaves {100 * u['residual_left']:.0f} %)" \
+    left = f", {u['floors_left']:.3g} times the noise floor" if u.get("floors_left") is not None else ""
+    partial = f" (the best candidate, {u['best_partial']}, leaves {100 * u['residual_left']:.0f} %{left})" \
         if u["best_partial"] else ""
     return ("Significant structure remains that no candidate removes" + partial +
             f"; it is largest in the windows {u['windows'][:3]} s, channels {', '.join(u['channels'])}.")
