@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from hyq_mj.blind.calibrate import (calibrate, explained, main, partners_for, rates, rederive, spurious,
+from hyq_mj.blind.calibrate import (REPORTED, calibrate, explained, main, partners_for, rates, rederive, spurious,
                                    tighter_for)
 from hyq_mj.diagnose.select import Thresholds
 
@@ -72,7 +72,7 @@ def test_calibration_keeps_none_cases_none():
 
 def test_cli_refuses_reported_seeds_and_bad_files(tmp_path, capsys):
     bad = tmp_path / "r.json"
-    bad.write_text(json.dumps([dict(FOUND, seed=2600)]))
+    bad.write_text(json.dumps([dict(FOUND, seed=REPORTED)]))
     assert main([str(bad)]) == 2
     assert "reported range" in capsys.readouterr().err
     bad.write_text("{")

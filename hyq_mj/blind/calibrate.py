@@ -1,7 +1,7 @@
 """Calibrating the verdict's thresholds on the blind benchmark's tuning cases.
 
 ``python -m hyq_mj.blind.calibrate RESULTS.json [...] [--none-rate R]`` reads the ``results.json`` of blind runs on
-tuning seeds (below ``REPORTED``, 2600) under one lab loop, re-derives every case's verdict from the held-out scores it stored (each
+tuning seeds (below ``REPORTED``, 2700) under one lab loop, re-derives every case's verdict from the held-out scores it stored (each
 candidate's and each pair's ``score``, ``left``, ``floor``, ``before``) under each set of thresholds of a grid, and
 prints the set that names the most hidden effects first, with a quarter weight each for finding both effects of
 two-effect cases, answering ``unexplained`` for outside-library effects and not naming wrong effects, while
@@ -32,10 +32,10 @@ from typing import Iterable, Sequence
 
 from hyq_mj.diagnose.select import Thresholds, accept_pair, first_finding, verdict
 
-REPORTED = 2600
+REPORTED = 2700
 """Seeds from here on are the reported ones. Under the P loop, seeds 1000-1099 and each hundred from 2000 to 2399
-were reported once, then tuned on, and 2400-2499 reported once; under the paper's loop, 2500-2599 and 700-719
-(``none`` only) are the tuning set."""
+were reported once, then tuned on, and 2400-2499 reported once; under the paper's loop, 1100-1149, 2500-2599 and
+700-719 (``none`` only) are the tuning set and 2600-2699 were reported once (and may join it)."""
 GRID = {
     "minimum": (0.2, 0.3, 0.4, 0.5, 0.6),
     "margin": (0.0, 0.02, 0.05),
