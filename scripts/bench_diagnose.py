@@ -1,18 +1,19 @@
 """Time the diagnosis of synthetic recordings with pressures (issue 11: a 20 s recording in under 60 s on 2 cores).
 
-``python scripts/bench_diagnose.py [--duration 20] [--seeds 1003,1004]`` synthesises each seed's blind case at the
-given length (not timed), diagnoses it and prints the wall time of every stage, the total, the load average and the
+``python scripts/bench_diagnose.py [--duration 20] [--seeds 1003,1004] [--controller paper|p]`` synthesises each
+seed's blind case at the given length under the lab loop (the paper's by default, as the blind benchmark; not timed), diagnoses it and prints the wall time of every stage, the total, the load average and the
 verdict. Timings on a shared machine vary: the load average is printed beside them.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
 
 from hyq_mj.blind.cases import case
-from hyq_mj.blind.synth import synthesise
+from hyq_mj.blind.synth import CONTROLLERS, synthesise
 from hyq_mj.diagnose.run import diagnose
 
 
@@ -20,6 +21,8 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--duration", type=float, default=20.0, help="seconds per recording (default 20)")
     p.add_argument("--seeds", default="1003", help="blind cases' seeds, comma-separated (default 1003)")
+    p.add_argument("--controller", default="paper", choices=CONTROLLERS,
+                   help="the lab loop of the recordings (default paper, as python -m hyq_mj.blind)")
     args = p.parse_args()
     try:
         seeds = [int(s) for s in args.seeds.split(",")]
@@ -29,6 +32,7 @@ def main() -> None:
         p.error(f"--duration must be a number of seconds > 0, got {args.duration}")
     for seed in seeds:
         c = case(seed, duration=args.duration)
+        c = dataclasses.replace(c, synthesis=dataclasses.replace(c.synthesis, controller=args.controller))
         recording = synthesise(c.synthesis)
         stages: list[tuple[float, str]] = []
         t0 = time.perf_counter()

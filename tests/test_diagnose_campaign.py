@@ -23,9 +23,11 @@ CANDIDATES = ["--candidates", "external_leakage", "--quiet"]
 @pytest.fixture(scope="module")
 def recordings(tmp_path_factory) -> pathlib.Path:
     folder = tmp_path_factory.mktemp("campaign")
-    write_csv(synthesise(Synthesis(duration=1.0, seed=7, effects=(
+    # under the paper's loop, which the verdict's thresholds are calibrated on (under the P loop the valve stays shut
+    # most of the time, and a right finding can leave more than Thresholds.ceiling: 'unexplained')
+    write_csv(synthesise(Synthesis(duration=1.0, seed=7, controller="paper", effects=(
         fx.ExternalLeakage(conductance=((0.0, 0.0), (4e-13, 0.0))),))), folder / "leak.csv")
-    write_csv(synthesise(Synthesis(duration=1.0, seed=8)), folder / "clean.csv")
+    write_csv(synthesise(Synthesis(duration=1.0, seed=8, controller="paper")), folder / "clean.csv")
     return folder
 
 
