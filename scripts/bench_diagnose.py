@@ -1,8 +1,9 @@
 """Time the diagnosis of synthetic recordings with pressures (issue 11: a 20 s recording in under 60 s on 2 cores).
 
 ``python scripts/bench_diagnose.py [--duration 20] [--seeds 1003,1004] [--controller paper|p]`` synthesises each
-seed's blind case at the given length under the lab loop (the paper's by default, as the blind benchmark; not timed), diagnoses it and prints the wall time of every stage, the total, the load average and the
-verdict. Timings on a shared machine vary: the load average is printed beside them.
+seed's blind case at the given length under the lab loop (the paper's by default, as the blind benchmark; not
+timed), diagnoses it and prints the wall time of every stage, the total, the load average and the verdict. Timings
+on a shared machine vary: the load average is printed beside them.
 """
 
 from __future__ import annotations

@@ -1,14 +1,14 @@
 """Calibrating the verdict's thresholds on the blind benchmark's tuning cases.
 
 ``python -m hyq_mj.blind.calibrate RESULTS.json [...] [--none-rate R]`` reads the ``results.json`` of blind runs on
-tuning seeds (below ``REPORTED``, 2700) under one lab loop, re-derives every case's verdict from the held-out scores it stored (each
-candidate's and each pair's ``score``, ``left``, ``floor``, ``before``) under each set of thresholds of a grid, and
-prints the set that names the most hidden effects first, with a quarter weight each for finding both effects of
-two-effect cases, answering ``unexplained`` for outside-library effects and not naming wrong effects, while
-answering ``none`` on at least ``R`` of the ``none`` cases (ties go to the stricter set). The rule is
-``select.first_finding``, ``select.verdict`` and ``select.accept_pair`` themselves, run on the stored numbers.
-Pairs were judged in the run only for its own first finding, so a grid point whose first finding differs from the
-run's has no pair to consider.
+tuning seeds (below ``REPORTED``, 2700) under one lab loop, re-derives every case's verdict from the held-out scores
+it stored (each candidate's and each pair's ``score``, ``left``, ``floor``, ``before``) under each set of thresholds
+of a grid, and prints the set that names the most hidden effects first, with a quarter weight each for finding both
+effects of two-effect cases, answering ``unexplained`` for outside-library effects and not naming wrong effects,
+while answering ``none`` on at least ``R`` of the ``none`` cases (ties go to the stricter set). The rule is
+``select.first_finding``, ``select.verdict`` and ``select.accept_pair`` themselves, run on the stored numbers. Pairs
+were judged in the run only for its own first finding, so a grid point whose first finding differs from the run's
+has no pair to consider.
 
 Each candidate's own minimum comes from the ``none`` cases: a candidate that removes much of a well-modelled leg's
 model-form residual (on the walking cycles a softer oil imitates the LuGre bristles the static friction law lacks)
@@ -288,7 +288,7 @@ def main(argv: list[str] | None = None) -> int:
                              "calibrate on tuning seeds only\n")
             return 2
         for c in loaded:
-            loops.setdefault(c.get("controller", "p"), path)
+            loops.setdefault(str(c.get("controller", "p")), path)
         cases += loaded
     if len(loops) > 1:  # the valve opens differently under each loop, and so does what a candidate absorbs
         sys.stderr.write(f"{p.prog}: error: the results mix lab loops ("
