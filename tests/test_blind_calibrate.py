@@ -108,13 +108,13 @@ def test_the_default_thresholds_are_what_the_stored_tuning_runs_give():
     import pathlib
 
     stored = sorted((pathlib.Path(__file__).parent.parent / "benchmarks" / "blind").glob("tuning-*.json"))
-    assert len(stored) == 4
+    assert len(stored) == 5
     cases = [c for path in stored for c in json.loads(path.read_text(encoding="utf-8"))]
-    assert len(cases) == 170 and max(c["seed"] for c in cases) < 2600
+    assert len(cases) == 270 and max(c["seed"] for c in cases) < 2700
     assert {c["controller"] for c in cases} == {"paper"}  # the blind benchmark's default loop
     t, r = calibrate(cases)
     assert t == Thresholds()
-    assert r.none == (40, 40)
+    assert r.none == (60, 60)
 
 
 def test_a_second_effect_that_absorbs_what_a_right_finding_leaves_needs_more():

@@ -7,9 +7,9 @@ The cases run one after the other in this process by default; with ``--scheduler
 
 The recordings are made under the paper's loop by default (``--controller paper``: its PID 2 through the inverse
 dead band of the valve's overlap, as the lab ran it), on which the thresholds are calibrated (seeds 1100-1149,
-2500-2599 and 700-719); ``--controller p`` is the P loop of gain 2 that the benchmark used before (seeds 1000-1099
-and 2000-2499, with 500-509 and 600-604). Seeds below 2700 have been looked at (2600-2699 were reported under the
-paper's loop); the default ``--seed 2700`` reports on cases no one has seen.
+2500-2699 and 700-719); ``--controller p`` is the P loop of gain 2 that the benchmark used before (seeds 1000-1099
+and 2000-2499, with 500-509 and 600-604). Seeds below 2700 have been looked at (2600-2699 were reported once under the
+paper's loop, then tuned on); the default ``--seed 2700`` reports on cases no one has seen.
 """
 
 from __future__ import annotations

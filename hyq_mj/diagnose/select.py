@@ -31,16 +31,16 @@ from hyq_mj.diagnose.fit import Fit, Windowset, equivalent, window_cost
 
 @dataclasses.dataclass(frozen=True)
 class Thresholds:
-    """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on the 170 tuning cases of the
+    """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on the 270 tuning cases of the
     blind benchmark under the paper's lab loop (``benchmarks/blind/tuning-paper-*.json``: seeds 1100-1149 and
-    2500-2599, and 700-719 ``none`` only; 40 ``none``, 13 outside, 117 with effects): every ``none`` case ``none``,
-    top-1 73 %, both effects 40 %, outside ``unexplained`` 62 %, 17 % of the names wrong. Under that loop the valve
-    opens on the motions and a well-modelled leg's recordings leave at most 1,150 noise units to the nominal model
+    2500-2699, and 700-719 ``none`` only; 60 ``none``, 21 outside, 189 with effects): every ``none`` case ``none``,
+    top-1 77 %, both effects 47 %, outside ``unexplained`` 57 %, 15 % of the names wrong. Under that loop the valve
+    opens on the motions and a well-modelled leg's recordings leave at most 1,190 noise units to the nominal model
     (the P loop's, before: 2.4e4), so one table is left of the three:
 
     - ``stricter``: a candidate that removed much of a ``none`` case's residual (model-form: LuGre bristles
       resolved at the finer step, which the static friction law lacks) is held to just above its largest such gain
-      (a bulk modulus removed up to 0.60 of a ``none`` case's residual; every other candidate at most 0.25, under
+      (a bulk modulus removed up to 0.60 of a ``none`` case's residual; every other candidate at most 0.26, under
       ``minimum``);
     - ``partners`` (empty): a second effect that removed much of what a right first finding left, where it was not
       hidden, would need just above that;
@@ -63,8 +63,8 @@ class Thresholds:
       floor: ... or when the mean squared residual left is at most this many times the noise floor's (1).
       ceiling: and never when the mean squared residual left is above this many times the noise floor's: however
         much of the residual a finding removed, that much structure is left unexplained (under the paper's loop a
-        right finding left at most 4.2e4 noise units on the tuning cases, and the valve overlap fitted to a valve's
-        play 8.5e4 to 5.5e6 on the motions).
+        right first finding left a median 553 noise units on the tuning cases, 90 % of them under 9,200, the most
+        6.5e5, and the valve overlap fitted alone to a valve's play 8.5e4 to 5.8e6 on the motions).
       structure: a nominal mean squared residual above this many times the floor is structure that a ``none``
         verdict would ignore: it is ``unexplained`` unless explained.
     """
@@ -76,8 +76,8 @@ class Thresholds:
     partners: tuple[tuple[str, float], ...] = ()
     tighter: tuple[tuple[str, float], ...] = ()
     floor: float = 4.0
-    structure: float = 1e6
-    ceiling: float = 1e4
+    structure: float = 1e5
+    ceiling: float = 3e4
 
     def __post_init__(self) -> None:
         for name in ("minimum", "pair", "leftover"):
