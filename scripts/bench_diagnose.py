@@ -9,7 +9,6 @@ on a shared machine vary: the load average is printed beside them.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import time
 
@@ -32,8 +31,7 @@ def main() -> None:
     if not args.duration > 0:
         p.error(f"--duration must be a number of seconds > 0, got {args.duration}")
     for seed in seeds:
-        c = case(seed, duration=args.duration)
-        c = dataclasses.replace(c, synthesis=dataclasses.replace(c.synthesis, controller=args.controller))
+        c = case(seed, duration=args.duration, controller=args.controller)
         recording = synthesise(c.synthesis)
         stages: list[tuple[float, str]] = []
         t0 = time.perf_counter()

@@ -72,7 +72,7 @@ def main() -> None:
     print("seed  excitation truth                method              rows  train cost  held-out gain  fitted (N, N·s/m)"
           "  wall s")
     for seed in seeds:
-        c = case(seed)
+        c = case(seed, controller="p")  # the P loop the README's figures of this script were measured under
         truth = c.truths[0] if c.truths else None
         if truth is None or truth.name != "friction":
             p.error(f"seed {seed} hides no single friction (it is a {c.kind} case): pick another")

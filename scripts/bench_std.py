@@ -40,7 +40,7 @@ def main() -> None:
     fitting._std = spy
     rows = []
     for seed in args.seeds:
-        c = case(seed)
+        c = case(seed, controller="p")  # the P loop the README's figures of this script were measured under
         d = diagnose(synthesise(c.synthesis))
         if d.verdict != "found" or d.selected is None:
             print(json.dumps({"seed": seed, "verdict": d.verdict}), flush=True)

@@ -105,6 +105,7 @@ def test_the_papers_lab_loop_opens_the_overlapped_valve_more_than_the_p_loop(cap
     assert "--controller must be one of p,paper" in capsys.readouterr().err
     job = blind_cli._Job(seed=3, duration=1.0, fast=True, controller="paper")
     assert job.case().synthesis.controller == "paper"
+    assert case(3).synthesis.controller == "paper" and case(3, controller="p").synthesis.controller == "p"
 
 
 def test_a_given_reference_replaces_the_excitation():
@@ -114,3 +115,27 @@ def test_a_given_reference_replaces_the_excitation():
     assert r.time.shape == (300,)
     with pytest.raises(ValueError, match=r"ref must be a finite \(T, 2\) array"):
         synthesise(SHORT, ref=np.zeros((10, 3)))
+
+
+def test_a_case_whose_residual_a_well_modelled_leg_also_leaves_is_counted_apart():
+    from hyq_mj.blind.score import WELL_MODELLED, Outcome, table
+
+    def outcome(seed: int, before: float, top1: bool, *, excitation: str = "steps", controller: str = "paper"):
+        # one candidate judged from each of the nominal model's two start states: before/n 2x and 1x `before`
+        scores = {"friction[knee]": {"score": 10.0, "gain": 0.5, "left": 0.5, "floor": before},
+                  "bulk_modulus": {"score": 5.0, "gain": 0.2, "left": 0.8, "floor": 0.8 * before},
+                  "sensor_delay": {"screen": 0.1}}
+        return Outcome(seed=seed, kind="one", truth=("friction[knee]",), verdict="found" if top1 else "none",
+                       found=("friction[knee]",) if top1 else (), ranking=tuple(scores)[:2], top1=top1, top3=True,
+                       both=None, errors={}, nrmse_before=0.5, nrmse_after=0.1, elapsed_s=1.0, scores=scores,
+                       excitation=excitation, controller=controller)
+
+    level = WELL_MODELLED["steps"]
+    shown, hidden = outcome(1, 1.5 * level, True), outcome(2, 0.4 * level, False)
+    assert shown.residual == pytest.approx(1.5 * level) and shown.visible  # the smaller nominal judgement
+    assert hidden.visible is False
+    assert outcome(3, level, True, controller="p").visible is None  # the P loop's recordings leave other levels
+    assert outcome(4, level, True, excitation="sweep").visible is None
+    assert np.isnan(dataclasses.replace(shown, scores={}).residual)
+    text = table([shown, hidden, outcome(5, 0.1 * level, True)])
+    assert "leaves (blind.score.WELL_MODELLED): top-1 100 % (1/1); where it is not: top-1 50 % (1/2)" in text

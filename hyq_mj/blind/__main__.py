@@ -133,9 +133,8 @@ class _Job:
         ``controller``)."""
         from hyq_mj.blind.cases import case
 
-        c = case(self.seed, duration=self.duration, kinds=self.kinds)
-        return dataclasses.replace(c, synthesis=dataclasses.replace(c.synthesis, pressures=self.pressures,
-                                                                    controller=self.controller))
+        c = case(self.seed, duration=self.duration, kinds=self.kinds, controller=self.controller)
+        return dataclasses.replace(c, synthesis=dataclasses.replace(c.synthesis, pressures=self.pressures))
 
 
 def _one_case(job: _Job) -> tuple:

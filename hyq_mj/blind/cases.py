@@ -119,9 +119,10 @@ def alone(c: Case, t: Truth) -> Synthesis:
     return dataclasses.replace(c.synthesis, effects=fx.merged(t.records) + _bristles(), hysteresis=play)
 
 
-def case(seed: int, *, duration: float = 4.0, kinds: tuple[str, ...] = KINDS) -> Case:
+def case(seed: int, *, duration: float = 4.0, kinds: tuple[str, ...] = KINDS, controller: str = "paper") -> Case:
     """The case of ``seed`` (the same seed and ``kinds``, the same case), of one of ``kinds`` (drawn with the
-    ``WEIGHTS`` of those kinds; a calibration run asks for ``("none",)``)."""
+    ``WEIGHTS`` of those kinds; a calibration run asks for ``("none",)``), recorded under the lab loop
+    ``controller`` (``synth.CONTROLLERS``; the benchmark's default, the paper's, unless told)."""
     unknown = [k for k in kinds if k not in KINDS]
     if unknown or not kinds:
         raise ValueError(f"kinds must be some of {', '.join(KINDS)}, got {', '.join(kinds) or 'none'}")
@@ -143,5 +144,5 @@ def case(seed: int, *, duration: float = 4.0, kinds: tuple[str, ...] = KINDS) ->
     excitation = str(rng.choice(EXCITATIONS + ("mix",)))
     return Case(seed=seed, kind=kind, truths=truths,
                 synthesis=Synthesis(excitation=excitation, duration=duration, effects=records, hysteresis=play,
-                                    seed=seed))
+                                    seed=seed, controller=controller))
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import types
 
 import numpy as np
 
@@ -17,6 +18,14 @@ noise: such a case is reported apart (no method can be asked to find it)."""
 IDENTIFIED = 0.05
 """A fitted magnitude whose own relative std is at most this is identified by the recording (its 3-std band is
 within 15 %)."""
+
+
+WELL_MODELLED = types.MappingProxyType({"hold": 3.7, "walk": 186.0, "chirp": 200.0, "mix": 262.0, "steps": 1189.0})
+"""Per excitation, the most mean squared held-out residual (noise-floor units) that the nominal model left on a
+well-modelled leg's recording under the paper's loop: the 60 ``none`` tuning cases (seeds 700-719, 1100-1149 and
+2500-2699; ``benchmarks/blind/tuning-paper-*.json``). A recording that leaves no more than this does not show its
+hidden physics above the model-form residual every recording carries: no threshold on the residual's size can tell
+it from a ``none`` case."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -76,6 +85,23 @@ class Outcome:
         if len(self.truth) > 1 and len(self.alone) < len(self.truth):
             return False
         return all(v >= DETECTABLE for v in self.alone.values())
+
+    @property
+    def residual(self) -> float:
+        """The nominal model's mean squared held-out residual, noise-floor units (the smaller of its two judgements:
+        from the nominal start states and from restarted ones), from ``scores``; NaN where nothing was judged."""
+        values = [s["floor"] / s["left"] for s in self.scores.values()
+                  if isinstance(s, dict) and s.get("left", 0.0) > 0.0 and "floor" in s]
+        return float(min(values)) if values else float("nan")
+
+    @property
+    def visible(self) -> bool | None:
+        """Whether the recording leaves the nominal model more than a well-modelled leg's recording of the same
+        excitation does (``WELL_MODELLED``); None where that level is not known (another loop, a mixed name)."""
+        level = WELL_MODELLED.get(self.excitation) if self.controller == "paper" else None
+        if level is None or not np.isfinite(self.residual):
+            return None
+        return self.residual > level
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -173,6 +199,12 @@ def table(outcomes: list[Outcome]) -> str:
     lines.append(f"  where the hidden physics is detectable (>= {DETECTABLE:g}; two effects: each alone): top-1 "
                  f"{rate([o.top1 for o in outcomes if o.top1 is not None and o.seen])}, top-3 "
                  f"{rate([o.top3 for o in outcomes if o.top3 is not None and o.seen])}")
+    shown = [o for o in outcomes if o.top1 is not None and o.visible is not None]
+    if shown:
+        lines.append("  where the nominal model's held-out residual is above what a well-modelled leg's recording of "
+                     "the excitation leaves (blind.score.WELL_MODELLED): top-1 "
+                     f"{rate([o.top1 for o in shown if o.visible])}; where it is not: top-1 "
+                     f"{rate([o.top1 for o in shown if not o.visible])}")
     by = sorted({o.excitation for o in outcomes if o.top1 is not None and o.excitation})
     if by:
         lines.append("  top-1 by excitation: " + ", ".join(
