@@ -159,3 +159,18 @@ def test_a_finding_that_leaves_more_than_the_ceiling_is_unexplained():
     assert rederive(FOUND, dataclasses.replace(open_, ceiling=1e4)) == ("found", ("friction[knee]",))
     with pytest.raises(ValueError, match="Thresholds.ceiling"):
         Thresholds(ceiling=0.0)
+
+
+def test_the_well_modelled_levels_are_the_most_the_none_tuning_cases_leave():
+    # score.WELL_MODELLED: per excitation, the largest nominal held-out residual of the stored none tuning cases
+    import pathlib
+
+    from hyq_mj.blind.score import WELL_MODELLED, load
+
+    stored = sorted((pathlib.Path(__file__).parent.parent / "benchmarks" / "blind").glob("tuning-paper-*.json"))
+    most: dict[str, float] = {}
+    for o in (o for path in stored for o in load(path) if o.kind == "none"):
+        most[o.excitation] = max(most.get(o.excitation, 0.0), o.residual)
+    assert set(most) == set(WELL_MODELLED)
+    for excitation, level in WELL_MODELLED.items():
+        assert most[excitation] <= level <= 1.01 * most[excitation], (excitation, most[excitation], level)

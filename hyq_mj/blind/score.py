@@ -20,7 +20,7 @@ IDENTIFIED = 0.05
 within 15 %)."""
 
 
-WELL_MODELLED = types.MappingProxyType({"hold": 3.7, "walk": 186.0, "chirp": 200.0, "mix": 262.0, "steps": 1189.0})
+WELL_MODELLED = types.MappingProxyType({"hold": 3.57, "walk": 171.0, "chirp": 201.0, "mix": 261.0, "steps": 1181.0})
 """Per excitation, the most mean squared held-out residual (noise-floor units) that the nominal model left on a
 well-modelled leg's recording under the paper's loop: the 60 ``none`` tuning cases (seeds 700-719, 1100-1149 and
 2500-2699; ``benchmarks/blind/tuning-paper-*.json``). A recording that leaves no more than this does not show its
