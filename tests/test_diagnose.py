@@ -122,3 +122,29 @@ def test_profiled_start_states_judge_a_slower_spool_as_a_restart_would() -> None
     assert cost(profiled.judged([truth])) < 0.05 * nominal  # measured 0.021x
     assert cost(profiled.judged([truth])) < 10 * restarted  # measured 4x
     assert profiled.restarted(truth).profile is None and profiled.subset([0]).profile.gain.shape[0] == 1
+
+
+def test_a_parameter_that_moves_no_residual_has_no_std() -> None:
+    # a flat cost (a valve overlap between two of the recorded commands' levels): a zero Jacobian column is not an
+    # exact parameter, and its std is NaN; the other parameter keeps its own
+    from hyq_mj.diagnose.fit import _std, variances
+
+    rng = np.random.default_rng(1)
+    k, n, c = 10, 50, 2
+    jac = np.column_stack([rng.normal(size=k * n * c), np.zeros(k * n * c)])
+    counts = np.full(k, n * c)
+    r3 = rng.normal(size=(k, n, c))
+    std = _std(r3, jac, counts)
+    assert np.isfinite(std[0]) and std[0] > 0 and np.isnan(std[1])
+    assert all(np.isnan(v[1]) for v in variances(r3, jac, counts))
+    np.testing.assert_allclose(std[0], _std(r3, jac[:, :1], counts)[0])
+
+
+def test_the_verdict_sentence_says_when_a_parameter_is_not_identified() -> None:
+    from hyq_mj.diagnose.report import sentence
+
+    data = {"verdict": "found", "effects": [{"label": "valve_overlap[hip]", "gain": 0.9, "parameters": {
+        "size": {"value": 0.04, "std": None, "unit": "1"},
+        "asymmetry": {"value": 0.1, "std": 0.02, "unit": "1"}}}]}
+    text = sentence(None, data)
+    assert "size = 0.04 1 (not identified by this recording)" in text and "asymmetry = 0.1 ± 0.02 1" in text

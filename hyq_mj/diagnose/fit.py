@@ -247,7 +247,9 @@ def variances(r3: np.ndarray, jac: np.ndarray, counts: np.ndarray) -> tuple[np.n
     (1 + S_w / n_w, noise units). The Gauss-Newton one cuts the sample count to the effective number of independent
     samples (lag-one autocorrelation); the sandwich takes the windows as clusters, which holds when the residual is
     model error that repeats within a window rather than independent noise. Neither sees a bias that all windows
-    share. NaN where the normal matrix cannot be inverted."""
+    share. NaN for a parameter that moves no residual (a flat cost: under the paper's loop a valve overlap between
+    two of the recorded commands' levels moves nothing, and a pseudo-inverse would call it exact) and where the
+    normal matrix cannot be inverted."""
     k, p = r3.shape[0], jac.shape[1]
     m_w = r3[0].size
     weight = np.repeat(1.0 / np.sqrt(1.0 + np.sum(r3 ** 2, axis=(1, 2)) / counts), m_w)
@@ -259,7 +261,9 @@ def variances(r3: np.ndarray, jac: np.ndarray, counts: np.ndarray) -> tuple[np.n
     gauss_newton = np.diag(inverse) * float(wres @ wres) / max(_effective_samples(r3) - p, 1.0)
     per_window = np.einsum("kmp,km->kp", wjac.reshape(k, m_w, p), wres.reshape(k, m_w))  # (K, P) score per window
     meat = per_window.T @ per_window * (k / max(k - 1, 1))
-    return gauss_newton, np.diag(inverse @ meat @ inverse)
+    sandwich = np.diag(inverse @ meat @ inverse)
+    flat = ~(np.sum(wjac * wjac, axis=0) > 0.0)  # (P,) no residual moves with the parameter: not identified
+    return np.where(flat, np.nan, gauss_newton), np.where(flat, np.nan, sandwich)
 
 
 def _std(r3: np.ndarray, jac: np.ndarray, counts: np.ndarray) -> np.ndarray:

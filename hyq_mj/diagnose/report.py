@@ -30,6 +30,14 @@ def _number(x: float) -> float | None:
     return float(x) if math.isfinite(float(x)) else None
 
 
+def _value(name: str, p: dict) -> str:
+    """A fitted parameter as the report writes it: value ± std and unit, or that the recording does not identify it
+    (no std: the held-out cost did not move with it)."""
+    if p["std"] is None:
+        return f"{name} = {p['value']:.3g} {p['unit']} (not identified by this recording)"
+    return f"{name} = {p['value']:.3g} ± {p['std']:.2g} {p['unit']}"
+
+
 def _windows(d: Diagnosis, rows: np.ndarray) -> list[list[float]]:
     bounds = d.replay.windows.bounds(d.replay.observations.recording.time)
     return [[round(float(a), 4), round(float(b), 4)] for a, b in bounds[d.held.index[rows]]]
@@ -117,8 +125,7 @@ def sentence(d: Diagnosis, data: dict) -> str:
     if data["verdict"] == "found":
         parts = []
         for e in data["effects"]:
-            p = ", ".join(f"{k} = {v['value']:.3g} ± {v['std']:.2g} {v['unit']}" for k, v in e["parameters"].items()
-                          if v["value"] is not None and v["std"] is not None)
+            p = ", ".join(_value(k, v) for k, v in e["parameters"].items() if v["value"] is not None)
             parts.append(f"{e['label']} ({p})")
         return (f"The model lacks {' and '.join(parts)}: adding it removes {100 * data['effects'][0]['gain']:.0f} % "
                 "of the held-out residual.")
@@ -194,9 +201,7 @@ def page(d: Diagnosis, data: dict) -> str:
     """``report.html``."""
     rows = []
     for c in data["candidates"]:
-        params = "; ".join(f"{k} = {v['value']:.3g} ± {v['std']:.2g} {v['unit']}"
-                           for k, v in (c["parameters"] or {}).items()
-                           if v["value"] is not None and v["std"] is not None)
+        params = "; ".join(_value(k, v) for k, v in (c["parameters"] or {}).items() if v["value"] is not None)
         gain = "" if c["gain"] is None else f"{100 * c['gain']:.1f} %"
         score = "" if c["score"] is None else f"{c['score']:.0f}"
         rows.append(f"<tr><td>{html.escape(c['label'])}</td><td>{100 * c['screen']:.1f} %</td><td>{gain}</td>"
