@@ -122,8 +122,8 @@ def test_a_case_whose_residual_a_well_modelled_leg_also_leaves_is_counted_apart(
 
     def outcome(seed: int, before: float, top1: bool, *, excitation: str = "steps", controller: str = "paper"):
         # one candidate judged from each of the nominal model's two start states: before/n 2x and 1x `before`
-        scores = {"friction[knee]": {"score": 10.0, "gain": 0.5, "left": 0.5, "floor": before},
-                  "bulk_modulus": {"score": 5.0, "gain": 0.2, "left": 0.8, "floor": 0.8 * before},
+        scores = {"friction[knee]": {"score": 10.0, "gain": 0.5, "left": 0.5, "floor": before, "before": 2 * before},
+                  "bulk_modulus": {"score": 5.0, "gain": 0.2, "left": 0.8, "floor": 0.8 * before, "before": before},
                   "sensor_delay": {"screen": 0.1}}
         return Outcome(seed=seed, kind="one", truth=("friction[knee]",), verdict="found" if top1 else "none",
                        found=("friction[knee]",) if top1 else (), ranking=tuple(scores)[:2], top1=top1, top3=True,

@@ -45,7 +45,8 @@ class Outcome:
       nrmse_before, nrmse_after: mean held-out NRMSE over the channels.
       elapsed_s: diagnosis wall time.
       scores: every judged model (single fits and pairs) by label: held-out ``score``, ``gain``, ``left`` (the
-        fraction of the nominal residual it leaves), ``floor`` (its mean squared residual in noise-floor units) and,
+        fraction of the nominal residual it leaves), ``floor`` (its mean squared residual in noise-floor units),
+        ``before`` (the nominal model's, judged as it was) and,
         for single candidates, ``screen``: what the thresholds are calibrated from.
       detectability: ``synth.detectability`` of the case (mean squared change of the signals, noise units).
       excitation: the lab excitation of the recording.
@@ -90,8 +91,7 @@ class Outcome:
     def residual(self) -> float:
         """The nominal model's mean squared held-out residual, noise-floor units (the smaller of its two judgements:
         from the nominal start states and from restarted ones), from ``scores``; NaN where nothing was judged."""
-        values = [s["floor"] / s["left"] for s in self.scores.values()
-                  if isinstance(s, dict) and s.get("left", 0.0) > 0.0 and "floor" in s]
+        values = [s["before"] for s in self.scores.values() if isinstance(s, dict) and "before" in s]
         return float(min(values)) if values else float("nan")
 
     @property
@@ -99,9 +99,10 @@ class Outcome:
         """Whether the recording leaves the nominal model more than a well-modelled leg's recording of the same
         excitation does (``WELL_MODELLED``); None where that level is not known (another loop, a mixed name)."""
         level = WELL_MODELLED.get(self.excitation) if self.controller == "paper" else None
-        if level is None or not np.isfinite(self.residual):
+        residual = self.residual
+        if level is None or not np.isfinite(residual):
             return None
-        return self.residual > level
+        return residual > level
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
