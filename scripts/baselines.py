@@ -7,7 +7,8 @@ bristles on both joints, simulated at 0.1 ms with sensor noise and encoder quant
 its cases) the script synthesises:
 
 - a training recording of alternating chirp and step segments (``--segment`` s each, ``--train`` s in all, seeds
-  100+), under the blind benchmark's position loop; its first ``--fractions`` part trains each model;
+  100+), under the blind benchmark's lab loop (``--controller``, default the paper's PID 2); its first
+  ``--fractions`` part trains each model;
 - held-out tests: chirps and steps of other seeds (in distribution), the walking cycle (out of distribution:
   excitation), and chirps and steps with a 2 kg payload at the foot and with the pump's delivery halved (out of
   distribution: condition). For the condition the physics models are given the known change (its record added to
@@ -16,7 +17,8 @@ its cases) the script synthesises:
 
 A last row, ``recorded forces``, is the network's floor: its MuJoCo path driven by the test recording's own measured
 cylinder forces (what a perfect force prediction would leave). Every model starts from the state the test recording
-measures at each start sample (``hyq_mj.baselines.compare``) and runs the recorded valve commands open loop; the table gives the mean RMS angle error (rad) over the starts.
+measures at each start sample (``hyq_mj.baselines.compare``) and runs the recorded valve commands open loop; the
+table gives the mean RMS angle error (rad) over the starts.
 
     python scripts/baselines.py [--scenarios leak,friction,turbulent] [--train 24] [--test 6] [--spacing 0.1] ...
 
@@ -34,7 +36,7 @@ import numpy as np
 from hyq_mj.baselines import compare as C
 from hyq_mj.baselines.actuator_net import NetOptions
 from hyq_mj.blind.cases import REFERENCE_DROP, STIFF_BRISTLES
-from hyq_mj.blind.synth import Synthesis, reference, synthesise
+from hyq_mj.blind.synth import CONTROLLERS, Synthesis, reference, synthesise
 from hyq_mj.engine import effects as fx
 from hyq_mj.leg.scenes import CONTROL_TIMESTEP
 from hyq_mj.recordings.base import Recording
@@ -70,10 +72,10 @@ def chirps_and_steps(duration: float, segment: float, seed: int) -> np.ndarray:
     return out
 
 
-def synthesise_reference(ref: np.ndarray, effects: tuple, seed: int) -> Recording:
-    """``hyq_mj.blind.synth.synthesise``'s recording (0.1 ms, two hydraulic substeps, its position loop, sensor
-    noise and quantisation) for a given reference (T, 2) rad."""
-    return synthesise(Synthesis(seed=seed, effects=tuple(effects)), ref=ref)
+def synthesise_reference(ref: np.ndarray, effects: tuple, seed: int, controller: str) -> Recording:
+    """``hyq_mj.blind.synth.synthesise``'s recording (0.1 ms, two hydraulic substeps, sensor noise and
+    quantisation) for a given reference (T, 2) rad, under the lab loop ``controller`` (``synth.CONTROLLERS``)."""
+    return synthesise(Synthesis(seed=seed, effects=tuple(effects), controller=controller), ref=ref)
 
 
 def main() -> None:
@@ -88,7 +90,12 @@ def main() -> None:
     parser.add_argument("--every-evaluations", type=int, default=12, help="the every-candidate fit's rollouts")
     parser.add_argument("--net-samples", type=int, default=20000, help="the network's training samples at most")
     parser.add_argument("--net-iterations", type=int, default=100, help="the network's training epochs at most")
+    parser.add_argument("--controller", default="paper",
+                        help=f"the recordings' lab loop, one of {', '.join(CONTROLLERS)} (default paper, the blind "
+                             "benchmark's)")
     args = parser.parse_args()
+    if args.controller not in CONTROLLERS:
+        parser.error(f"--controller must be one of {', '.join(CONTROLLERS)}, got {args.controller!r}")
     t_all = time.perf_counter()
     names = [s.strip() for s in args.scenarios.split(",") if s.strip()]
     unknown = [s for s in names if s not in SCENARIOS]
@@ -105,14 +112,17 @@ def main() -> None:
     for scenario in names:
         truth = SCENARIOS[scenario] + (BRISTLES,)
         t0 = time.perf_counter()
-        train = synthesise_reference(chirps_and_steps(args.train, args.segment, 100), truth, seed=100)
+        loop = args.controller
+        train = synthesise_reference(chirps_and_steps(args.train, args.segment, 100), truth, 100, loop)
         recs = {
-            "in distribution": (synthesise_reference(chirps_and_steps(args.test, args.segment, 200), truth, 200), ()),
-            "walk OOD": (synthesise(Synthesis(excitation="walk", duration=args.test, effects=truth, seed=300)), ()),
+            "in distribution": (synthesise_reference(chirps_and_steps(args.test, args.segment, 200), truth, 200, loop),
+                                ()),
+            "walk OOD": (synthesise(Synthesis(excitation="walk", duration=args.test, effects=truth, seed=300,
+                                              controller=loop)), ()),
             "payload OOD": (synthesise_reference(chirps_and_steps(args.test, args.segment, 400),
-                                                 C.with_condition(truth, (PAYLOAD,)), 400), (PAYLOAD,)),
+                                                 C.with_condition(truth, (PAYLOAD,)), 400, loop), (PAYLOAD,)),
             "supply OOD": (synthesise_reference(chirps_and_steps(args.test, args.segment, 500),
-                                                C.with_condition(truth, (SUPPLY,)), 500), (SUPPLY,)),
+                                                C.with_condition(truth, (SUPPLY,)), 500, loop), (SUPPLY,)),
         }
         print(f"[{scenario}] recordings synthesised in {time.perf_counter() - t0:.0f} s", flush=True)
         for fraction in fractions:
@@ -139,7 +149,7 @@ def main() -> None:
     print()
     print("Open-loop RMS joint-angle error, rad (mean over start points; both joints), hidden truth per column")
     print(f"train: chirps+steps {args.train:g} s (fractions of it), tests {args.test:g} s each, starts every "
-          f"{args.spacing:g} s")
+          f"{args.spacing:g} s; lab loop {args.controller}")
     print("condition OOD: physics models get the known PayloadMass(2 kg) / SupplyDroop(pump 0.5) added; the network "
           "runs as trained (payload in its MuJoCo bodies, no input for the pump)")
     head = f"{'model':<17} {'judged on':<16} {'horizon':>7} {'data':>5}" + "".join(f" {s:>10}" for s in names)

@@ -50,7 +50,8 @@ class Outcome:
         for single candidates, ``screen``: what the thresholds are calibrated from.
       detectability: ``synth.detectability`` of the case (mean squared change of the signals, noise units).
       excitation: the lab excitation of the recording.
-      spreads: the fit's own relative std (Gauss-Newton) of each magnitude in ``errors``, by label.
+      spreads: the fit's own relative std (``Fit.std``: per parameter the larger of the Gauss-Newton and the sandwich
+        std) of each magnitude in ``errors``, by label.
       alone: for two-effect cases, each truth's own detectability (the case with only that effect hidden), by
         label: a second effect can be too small to be seen at all.
       controller: the lab loop the recording was made under (``synth.CONTROLLERS``; results stored before this
