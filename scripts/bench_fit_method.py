@@ -1,12 +1,13 @@
 """Least squares or CMA-ES for a friction fit, where stick-slip makes the cost rough (issue 11: choose by measurement).
 
-``python scripts/bench_fit_method.py [--seeds 1019,1042,1011,1027]`` takes blind cases that hide a friction (LuGre
-with changed levels; tuning seeds) and fits the right joint's ``friction`` candidate on the diagnosis's training
-windows two ways from the same start (one typical scale above the null value): ``scipy.optimize.least_squares`` as ``diagnose.fit`` runs it
-(8 evaluations, each one batch of 1 + P rows), and CMA-ES from the ``cma`` package (``pip install cma``) on the same
-per-window cost, each generation one batch, at the same number of rows and at four times as many. It prints, per
-case and method, the rows simulated, the training cost, the held-out gain (fraction of the nominal held-out residual
-removed, start states from the nominal replay) and the wall time.
+``python scripts/bench_fit_method.py [--seeds 1019,1042,1011,1027] [--controller paper|p]`` takes blind cases that
+hide a friction (LuGre with changed levels; tuning seeds) and fits the right joint's ``friction`` candidate on the
+diagnosis's training windows two ways from the same start (one typical scale above the null value):
+``scipy.optimize.least_squares`` as ``diagnose.fit`` runs it (8 evaluations, each one batch of 1 + P rows), and
+CMA-ES from the ``cma`` package (``pip install cma``) on the same per-window cost, each generation one batch, at the
+same number of rows and at four times as many. It prints, per case and method, the rows simulated, the training
+cost, the held-out gain (fraction of the nominal held-out residual removed, start states from the nominal replay) and
+the wall time.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import time
 import numpy as np
 
 from hyq_mj.blind.cases import case
-from hyq_mj.blind.synth import synthesise
+from hyq_mj.blind.synth import CONTROLLERS, synthesise
 from hyq_mj.compare.replay import replay
 from hyq_mj.diagnose.candidates import applies, candidates, model
 from hyq_mj.diagnose.fit import Windowset, equivalent, fit, window_cost
@@ -62,6 +63,9 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--seeds", default="1019,1042,1011,1027", help="blind cases hiding a friction (comma-separated)")
     p.add_argument("--popsize", type=int, default=6, help="CMA-ES population (default 6)")
+    p.add_argument("--controller", default="paper", choices=CONTROLLERS,
+                   help="the recordings' lab loop (default paper, the blind benchmark's; the README's P-loop "
+                        "figures were measured with p)")
     args = p.parse_args()
     try:
         seeds = [int(s) for s in args.seeds.split(",")]
@@ -72,7 +76,7 @@ def main() -> None:
     print("seed  excitation truth                method              rows  train cost  held-out gain  fitted (N, N·s/m)"
           "  wall s")
     for seed in seeds:
-        c = case(seed, controller="p")  # the P loop the README's figures of this script were measured under
+        c = case(seed, controller=args.controller)
         truth = c.truths[0] if c.truths else None
         if truth is None or truth.name != "friction":
             p.error(f"seed {seed} hides no single friction (it is a {c.kind} case): pick another")

@@ -1,10 +1,11 @@
 """How well the fitted parameters' std covers their errors on blind cases (issue 11: an uncertainty for every fitted
 parameter).
 
-``python scripts/bench_std.py SEED [SEED ...]`` diagnoses each blind case and, for every effect found whose truth
-has the candidate's own law, prints one JSON line: the relative error of the fitted magnitude and its relative std by
-the two estimates ``diagnose.fit.variances`` gives and ``diagnose.fit`` takes the larger of (Gauss-Newton, ``gn``; the windows-as-clusters sandwich,
-``sandwich``), then how many errors lie within 2 std by each. It wraps ``diagnose.fit._std`` to see both.
+``python scripts/bench_std.py [--controller paper|p] SEED [SEED ...]`` diagnoses each blind case and, for every
+effect found whose truth has the candidate's own law, prints one JSON line: the relative error of the fitted
+magnitude and its relative std by the two estimates ``diagnose.fit.variances`` gives and ``diagnose.fit`` takes the
+larger of (Gauss-Newton, ``gn``; the windows-as-clusters sandwich, ``sandwich``), then how many errors lie within
+2 std by each. It wraps ``diagnose.fit._std`` to see both.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 
 import hyq_mj.diagnose.fit as fitting
 from hyq_mj.blind.cases import case
-from hyq_mj.blind.synth import synthesise
+from hyq_mj.blind.synth import CONTROLLERS, synthesise
 from hyq_mj.diagnose.run import diagnose
 
 
@@ -28,6 +29,9 @@ def _both(r3: np.ndarray, jac: np.ndarray, counts: np.ndarray) -> tuple[np.ndarr
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("seeds", nargs="+", type=int, help="blind cases' seeds")
+    p.add_argument("--controller", default="paper", choices=CONTROLLERS,
+                   help="the recordings' lab loop (default paper, the blind benchmark's; the README's P-loop "
+                        "figures were measured with p)")
     args = p.parse_args()
     seen: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
     plain = fitting._std
@@ -40,7 +44,7 @@ def main() -> None:
     fitting._std = spy
     rows = []
     for seed in args.seeds:
-        c = case(seed, controller="p")  # the P loop the README's figures of this script were measured under
+        c = case(seed, controller=args.controller)
         d = diagnose(synthesise(c.synthesis))
         if d.verdict != "found" or d.selected is None:
             print(json.dumps({"seed": seed, "verdict": d.verdict}), flush=True)

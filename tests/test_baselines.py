@@ -17,7 +17,7 @@ SMALL = an.NetOptions(lags=(0, 1, 3, 10), hidden=(16,), max_iter=40, max_samples
 
 @pytest.fixture(scope="module")
 def recording():
-    return synthesise(Synthesis(excitation="chirp", duration=2.0, fine=False, seed=3))
+    return synthesise(Synthesis(excitation="chirp", duration=2.0, fine=False, seed=3, controller="p"))
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ from hyq_mj.blind.cases import case
 from hyq_mj.blind.synth import Synthesis, detectability, synthesise
 from hyq_mj.engine import effects as fx
 
-SHORT = Synthesis(excitation="chirp", duration=0.6, fine=False, seed=3)
+SHORT = Synthesis(excitation="chirp", duration=0.6, fine=False, seed=3, controller="p")
 
 
 def test_a_valve_play_changes_the_recording_and_is_detectable():
@@ -94,7 +94,7 @@ def test_the_papers_lab_loop_opens_the_overlapped_valve_more_than_the_p_loop(cap
     from hyq_mj.hydraulics.valve import ValveParams
 
     closed = min(ValveParams().overlaps)  # below this command the spool has not left the overlap
-    spec = Synthesis(excitation="chirp", duration=1.0, fine=False, seed=3)
+    spec = Synthesis(excitation="chirp", duration=1.0, fine=False, seed=3, controller="p")
     p_loop, paper = synthesise(spec), synthesise(dataclasses.replace(spec, controller="paper"))
     opened = [float(np.mean(np.abs(r.u) > closed)) for r in (p_loop, paper)]
     assert opened[1] > opened[0] + 0.1, opened
@@ -106,6 +106,7 @@ def test_the_papers_lab_loop_opens_the_overlapped_valve_more_than_the_p_loop(cap
     job = blind_cli._Job(seed=3, duration=1.0, fast=True, controller="paper")
     assert job.case().synthesis.controller == "paper"
     assert case(3).synthesis.controller == "paper" and case(3, controller="p").synthesis.controller == "p"
+    assert Synthesis().controller == "paper"  # the library's default is the benchmark's loop
 
 
 def test_a_given_reference_replaces_the_excitation():

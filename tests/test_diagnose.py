@@ -20,7 +20,8 @@ FAST = Options(names=("external_leakage", "friction"), fit_top=2, refine_top=1, 
 
 
 def _recording(effects, *, dead_time: float = 0.0):
-    return synthesise(Synthesis(duration=2.0, effects=tuple(effects) + BRISTLES, dead_time=dead_time, seed=5))
+    return synthesise(Synthesis(duration=2.0, effects=tuple(effects) + BRISTLES, dead_time=dead_time, seed=5,
+                                controller="p"))
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +70,7 @@ def test_start_states_under_an_encoder_offset_start_from_the_true_angles() -> No
     # model with the true offset predicts readings off by the whole offset (it did: a hidden offset scored < 0)
     offset = 0.02  # rad
     model = (fx.EncoderOffset(offset=(offset, 0.0)),)
-    rec = synthesise(Synthesis(excitation="hold", duration=2.0, effects=model, seed=5, fine=False))
+    rec = synthesise(Synthesis(excitation="hold", duration=2.0, effects=model, seed=5, fine=False, controller="p"))
     base = replay(rec)
     held = Windowset.of(base, np.arange(len(base.windows)))
     own = held.restarted(model)
@@ -105,7 +106,7 @@ def test_profiled_start_states_judge_a_slower_spool_as_a_restart_would() -> None
     from hyq_mj.diagnose.fit import equivalent, window_cost
 
     truth = (fx.SpoolBandwidth(frequency=(1.0, 0.65)),)
-    rec = synthesise(Synthesis(excitation="chirp", duration=2.0, effects=truth, seed=3, fine=False))
+    rec = synthesise(Synthesis(excitation="chirp", duration=2.0, effects=truth, seed=3, fine=False, controller="p"))
     base = replay(rec)
     plain = Windowset.of(base, np.arange(0, len(base.windows), 2))
     profiled = plain.profiled(())

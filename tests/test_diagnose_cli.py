@@ -21,7 +21,7 @@ EFFECT_KEYS = {"name", "joints", "parameters", "evidence", "nrmse_before", "nrms
 @pytest.fixture(scope="module")
 def leak_csv(tmp_path_factory) -> pathlib.Path:
     path = tmp_path_factory.mktemp("rec") / "leak.csv"
-    rec = synthesise(Synthesis(duration=1.5, seed=7, effects=(
+    rec = synthesise(Synthesis(duration=1.5, seed=7, controller="p", effects=(
         fx.ExternalLeakage(conductance=((0.0, 0.0), (4e-13, 0.0))),)))
     write_csv(rec, path)
     return path

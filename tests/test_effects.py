@@ -351,7 +351,7 @@ def test_a_row_with_air_at_the_1_ms_step_follows_the_fine_step():
 
     def angles(effects, fine):
         return synthesise(Synthesis(excitation="chirp", duration=1.0, effects=effects, fine=fine, seed=3,
-                                    pressure_std=0.0, counts=0.0)).q
+                                    pressure_std=0.0, counts=0.0, controller="p")).q
 
     air = (fx.EntrainedAir(fraction=(0.01, 0.0)),)
     error = np.sqrt(np.mean((angles(air, False) - angles(air, True)) ** 2, axis=0))

@@ -20,10 +20,10 @@ POLARITY = np.array([1.0, -1.0])  # sign of dq/du (hip, knee): Simulator.polarit
 GAIN = np.array([2.0, 2.0])  # normalised command per rad of error
 HOME = np.radians([-30.0, 60.0])  # rad: a pose in both joints' ranges, the middle of the lab excitations
 CONTROLLERS = ("p", "paper")
-"""The lab loops: ``"p"``, a P loop of ``GAIN`` on the command (what the thresholds are calibrated on; behind the
-valve's 25 % overlap it leaves the valve closed on holds and through most of every motion), and ``"paper"``, the
-paper's PID 2 (Table 2 with §5's scale factors, ``control.paper``) through the inverse dead band of the nominal
-overlaps (§5, ``control.deadband``)."""
+"""The lab loops: ``"paper"``, the paper's PID 2 (Table 2 with §5's scale factors, ``control.paper``) through the
+inverse dead band of the nominal overlaps (§5, ``control.deadband``), the blind benchmark's loop, on which the
+diagnosis' thresholds are calibrated; and ``"p"``, a P loop of ``GAIN`` on the command (the benchmark's loop before:
+behind the valve's 25 % overlap it leaves the valve closed on holds and through most of every motion)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -57,7 +57,7 @@ class Synthesis:
     seed: int = 0
     fine: bool = True
     pressures: bool = True
-    controller: str = "p"
+    controller: str = "paper"
 
 
 def reference(excitation: str, t: np.ndarray, *, seed: int = 0) -> np.ndarray:
