@@ -90,61 +90,68 @@ def main() -> None:
     parser.add_argument("--every-evaluations", type=int, default=12, help="the every-candidate fit's rollouts")
     parser.add_argument("--net-samples", type=int, default=20000, help="the network's training samples at most")
     parser.add_argument("--net-iterations", type=int, default=100, help="the network's training epochs at most")
-    parser.add_argument("--controller", default="paper",
-                        help=f"the recordings' lab loop, one of {', '.join(CONTROLLERS)} (default paper, the blind "
-                             "benchmark's)")
+    parser.add_argument("--controller", default="paper", choices=CONTROLLERS,
+                        help="the recordings' lab loop (default paper, the blind benchmark's)")
     args = parser.parse_args()
-    if args.controller not in CONTROLLERS:
-        parser.error(f"--controller must be one of {', '.join(CONTROLLERS)}, got {args.controller!r}")
     t_all = time.perf_counter()
     names = [s.strip() for s in args.scenarios.split(",") if s.strip()]
     unknown = [s for s in names if s not in SCENARIOS]
     if unknown:
         parser.error(f"unknown scenario {unknown[0]!r} (known: {', '.join(SCENARIOS)})")
-    fractions = [float(f) for f in args.fractions.split(",")]
-    horizons = C.HorizonOptions(spacing=args.spacing)
-    net_options = NetOptions(max_samples=args.net_samples, max_iter=args.net_iterations)
+    try:
+        fractions = [float(f) for f in args.fractions.split(",")]
+    except ValueError:
+        parser.error(f"--fractions must be numbers separated by commas, got {args.fractions!r}")
+    try:
+        horizons = C.HorizonOptions(spacing=args.spacing)
+        net_options = NetOptions(max_samples=args.net_samples, max_iter=args.net_iterations)
+    except ValueError as error:
+        parser.error(str(error))
     tests = ("in distribution", "walk OOD", "payload OOD", "supply OOD")
     results: dict[tuple[str, str, str, float], np.ndarray] = {}
     failed: dict[tuple[str, str, str, float], int] = {}
     notes: list[str] = []
     kinds = ("nominal", "named physics", "every candidate", "actuator network", "recorded forces")
-    for scenario in names:
-        truth = SCENARIOS[scenario] + (BRISTLES,)
-        t0 = time.perf_counter()
-        loop = args.controller
-        train = synthesise_reference(chirps_and_steps(args.train, args.segment, 100), truth, 100, loop)
-        recs = {
-            "in distribution": (synthesise_reference(chirps_and_steps(args.test, args.segment, 200), truth, 200, loop),
-                                ()),
-            "walk OOD": (synthesise(Synthesis(excitation="walk", duration=args.test, effects=truth, seed=300,
-                                              controller=loop)), ()),
-            "payload OOD": (synthesise_reference(chirps_and_steps(args.test, args.segment, 400),
-                                                 C.with_condition(truth, (PAYLOAD,)), 400, loop), (PAYLOAD,)),
-            "supply OOD": (synthesise_reference(chirps_and_steps(args.test, args.segment, 500),
-                                                C.with_condition(truth, (SUPPLY,)), 500, loop), (SUPPLY,)),
-        }
-        print(f"[{scenario}] recordings synthesised in {time.perf_counter() - t0:.0f} s", flush=True)
-        for fraction in fractions:
-            part = C.sliced(train, fraction)
-            models = [C.PhysicsModel("nominal"),
-                      C.named_physics(part),
-                      C.every_candidate(part, max_evaluations=args.every_evaluations),
-                      C.network(part, options=net_options),
-                      C.RecordedForces()]
-            for kind, model in zip(kinds, models):
-                line = f"[{scenario}, {fraction:.0%} = {part.duration:.1f} s] {kind}: built in {model.elapsed_s:.0f} s"
-                if model.note:
-                    line += f"; {model.note}"
-                if isinstance(model, C.PhysicsModel) and kind != "nominal":
-                    line += "; effects " + (", ".join(str(e) for e in model.effects) or "none")
-                print(line, flush=True)
-                notes.append(line)
-                for test in tests:
-                    rec, condition = recs[test]
-                    err = C.horizon_errors(rec, model, condition=condition, options=horizons)
-                    results[(scenario, kind, test, fraction)] = err.mean
-                    failed[(scenario, kind, test, fraction)] = err.failed
+    loop = args.controller
+    try:
+        for scenario in names:
+            truth = SCENARIOS[scenario] + (BRISTLES,)
+            t0 = time.perf_counter()
+            train = synthesise_reference(chirps_and_steps(args.train, args.segment, 100), truth, 100, loop)
+            recs = {
+                "in distribution": (synthesise_reference(chirps_and_steps(args.test, args.segment, 200), truth, 200,
+                                                         loop), ()),
+                "walk OOD": (synthesise(Synthesis(excitation="walk", duration=args.test, effects=truth, seed=300,
+                                                  controller=loop)), ()),
+                "payload OOD": (synthesise_reference(chirps_and_steps(args.test, args.segment, 400),
+                                                     C.with_condition(truth, (PAYLOAD,)), 400, loop), (PAYLOAD,)),
+                "supply OOD": (synthesise_reference(chirps_and_steps(args.test, args.segment, 500),
+                                                    C.with_condition(truth, (SUPPLY,)), 500, loop), (SUPPLY,)),
+            }
+            print(f"[{scenario}] recordings synthesised in {time.perf_counter() - t0:.0f} s", flush=True)
+            for fraction in fractions:
+                part = C.sliced(train, fraction)
+                models = [C.PhysicsModel("nominal"),
+                          C.named_physics(part),
+                          C.every_candidate(part, max_evaluations=args.every_evaluations),
+                          C.network(part, options=net_options),
+                          C.RecordedForces()]
+                for kind, model in zip(kinds, models):
+                    line = (f"[{scenario}, {fraction:.0%} = {part.duration:.1f} s] {kind}: built in "
+                            f"{model.elapsed_s:.0f} s")
+                    if model.note:
+                        line += f"; {model.note}"
+                    if isinstance(model, C.PhysicsModel) and kind != "nominal":
+                        line += "; effects " + (", ".join(str(e) for e in model.effects) or "none")
+                    print(line, flush=True)
+                    notes.append(line)
+                    for test in tests:
+                        rec, condition = recs[test]
+                        err = C.horizon_errors(rec, model, condition=condition, options=horizons)
+                        results[(scenario, kind, test, fraction)] = err.mean
+                        failed[(scenario, kind, test, fraction)] = err.failed
+    except ValueError as error:  # what the library refuses of the options (a test too short for the horizon, ...)
+        parser.error(str(error))
     wall = time.perf_counter() - t_all
     print()
     print("Open-loop RMS joint-angle error, rad (mean over start points; both joints), hidden truth per column")
