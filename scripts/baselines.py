@@ -128,6 +128,8 @@ def main() -> None:
                 "supply OOD": (synthesise_reference(chirps_and_steps(args.test, args.segment, 500),
                                                     C.with_condition(truth, (SUPPLY,)), 500, loop), (SUPPLY,)),
             }
+            for rec, _ in recs.values():  # a test too short for the horizons fails here, before any fitting
+                C.start_samples(rec, horizons)
             print(f"[{scenario}] recordings synthesised in {time.perf_counter() - t0:.0f} s", flush=True)
             for fraction in fractions:
                 part = C.sliced(train, fraction)

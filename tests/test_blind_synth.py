@@ -38,6 +38,12 @@ def test_kinds_restrict_the_draw_and_bad_kinds_are_refused(capsys):
     assert "--kinds must be some of" in capsys.readouterr().err
 
 
+def test_a_case_with_an_unknown_lab_loop_is_refused_when_drawn():
+    assert case(3, controller="p").synthesis.controller == "p"
+    with pytest.raises(ValueError, match="controller must be one of p, paper, got 'pid'"):
+        case(3, controller="pid")
+
+
 def test_angles_only_cases_record_no_pressures():
     job = blind_cli._Job(seed=3, duration=1.0, fast=True, pressures=False)
     c = job.case()

@@ -14,7 +14,7 @@ import dataclasses
 
 import numpy as np
 
-from hyq_mj.blind.synth import EXCITATIONS, Synthesis
+from hyq_mj.blind.synth import CONTROLLERS, EXCITATIONS, Synthesis
 from hyq_mj.engine import effects as fx
 from hyq_mj.engine.effects.base import Effect
 
@@ -126,6 +126,8 @@ def case(seed: int, *, duration: float = 4.0, kinds: tuple[str, ...] = KINDS, co
     unknown = [k for k in kinds if k not in KINDS]
     if unknown or not kinds:
         raise ValueError(f"kinds must be some of {', '.join(KINDS)}, got {', '.join(kinds) or 'none'}")
+    if controller not in CONTROLLERS:
+        raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, got {controller!r}")
     rng = np.random.default_rng(seed)
     weights = np.array([w for k, w in zip(KINDS, WEIGHTS) if k in kinds])
     kind = str(rng.choice([k for k in KINDS if k in kinds], p=weights / weights.sum()))
