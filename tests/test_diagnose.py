@@ -3,6 +3,8 @@ with its conductance, a clean recording is ``none``, a valve dead time is not gi
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -149,3 +151,31 @@ def test_the_verdict_sentence_says_when_a_parameter_is_not_identified() -> None:
         "asymmetry": {"value": 0.1, "std": 0.02, "unit": "1"}}}]}
     text = sentence(None, data)
     assert "size = 0.04 1 (not identified by this recording)" in text and "asymmetry = 0.1 ± 0.02 1" in text
+
+
+def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value() -> None:
+    # a delay trades with the start states beyond first order: on the steps of tuning seed 325 (5.57 ms hidden) a
+    # first fit from the nominal start states reaches 6.5 ms, and least squares on the windows restarted and
+    # profiled under it falls back to 4.5 ms; the scan, judging each value from start states refitted under it,
+    # lands within 15 %
+    from hyq_mj.blind.cases import case
+    from hyq_mj.diagnose.fit import fit, restarted_cost, scan
+    from hyq_mj.diagnose.run import MAX_TRAIN, _refit, _spread
+
+    c = case(325)
+    (truth,) = c.truths
+    assert (truth.name, c.synthesis.excitation) == ("sensor_delay", "steps")
+    base = replay(synthesise(c.synthesis))
+    train = Windowset.of(base, _spread(np.arange(0, len(base.windows), 2), MAX_TRAIN)).profiled(())
+    (cand,) = candidates(("sensor_delay",))
+    first = fit(train, [cand], max_evaluations=Options().evaluations, x_scale=1.0)
+    refit, _ = _refit(train, (cand,), first.values, first.effects, Options())
+    scanned, own = scan(train, refit)
+    assert abs(refit.values[0][0] - truth.value) > 0.15 * truth.value  # measured 0.20 short
+    assert abs(scanned.values[0][0] - truth.value) < 0.15 * truth.value  # measured 0.09 over
+    assert own is not None and own.profile is not None
+    assert restarted_cost(train, scanned.effects)[0] < restarted_cost(train, refit.effects)[0]
+    assert np.isfinite(scanned.std[0][0]) and scanned.std[0][0] > 0
+    leak = dataclasses.replace(refit, candidates=candidates(("payload_mass",)))
+    with pytest.raises(ValueError, match="scan refines one-parameter fits of sensor_delay"):
+        scan(train, leak)

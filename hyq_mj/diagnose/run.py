@@ -21,7 +21,7 @@ import numpy as np
 
 from hyq_mj.compare.replay import Replay, replay
 from hyq_mj.diagnose.candidates import PRESSURE_ONLY, Candidate, applies, candidates
-from hyq_mj.diagnose.fit import STEP, Fit, Windowset, fit, window_cost
+from hyq_mj.diagnose.fit import SCANNED, STEP, Fit, Windowset, fit, scan, window_cost
 from hyq_mj.diagnose.select import (Score, Thresholds, accept_pair, first_finding, ranked, score, significant,
                                    verdict)
 from hyq_mj.recordings.base import Recording
@@ -231,6 +231,11 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     for s in first_pass[: options.refine_top]:
         say(f"refitting {s.fit.label} from its own start states")
         again, own_train = _refit(train, s.fit.candidates, s.fit.values, s.fit.effects, options)
+        if len(again.candidates) == 1 and again.candidates[0].name in SCANNED:
+            say(f"scanning {again.label} from start states refitted under each value")
+            scanned, own = scan(train, again)
+            if own is not None:
+                again, own_train = scanned, own
         own_held = held.restarted(again.effects)
         refined.append(score(held0, [again], restarted=[own_held])[0])
         starts[again.label] = own_train
