@@ -159,7 +159,8 @@ def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value
     # profiled under it falls back to 4.5 ms; the scan, judging each value from start states refitted under it,
     # lands within 15 %
     from hyq_mj.blind.cases import case
-    from hyq_mj.diagnose.fit import fit, restarted_cost, scan
+    from hyq_mj.diagnose.fit import fit
+    from hyq_mj.diagnose.scan import restarted_cost, scan
     from hyq_mj.diagnose.run import MAX_TRAIN, _refit, _spread
 
     c = case(325)
@@ -174,7 +175,7 @@ def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value
     assert abs(refit.values[0][0] - truth.value) > 0.15 * truth.value  # measured 0.20 short
     assert abs(scanned.values[0][0] - truth.value) < 0.15 * truth.value  # measured 0.09 over
     assert own is not None and own.profile is not None
-    assert restarted_cost(train, scanned.effects)[0] < restarted_cost(train, refit.effects)[0]
+    assert restarted_cost(train, scanned.effects) < restarted_cost(train, refit.effects)
     assert np.isfinite(scanned.std[0][0]) and scanned.std[0][0] > 0
     leak = dataclasses.replace(refit, candidates=candidates(("payload_mass",)))
     with pytest.raises(ValueError, match="scan refines one-parameter fits of sensor_delay"):

@@ -21,7 +21,8 @@ import numpy as np
 
 from hyq_mj.compare.replay import Replay, replay
 from hyq_mj.diagnose.candidates import PRESSURE_ONLY, Candidate, applies, candidates
-from hyq_mj.diagnose.fit import SCANNED, STEP, Fit, Windowset, fit, scan, window_cost
+from hyq_mj.diagnose.fit import STEP, Fit, Windowset, fit, window_cost
+from hyq_mj.diagnose.scan import SCANNED, scan
 from hyq_mj.diagnose.select import (Score, Thresholds, accept_pair, first_finding, ranked, score, significant,
                                    verdict)
 from hyq_mj.recordings.base import Recording

@@ -1,0 +1,71 @@
+"""Refining a fit whose parameter trades with the windows' start states beyond first order (a sensor delay): a scan
+of its value, each judged from start states refitted under it."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Sequence
+
+import numpy as np
+
+from hyq_mj.diagnose.candidates import model
+from hyq_mj.diagnose.fit import Fit, Windowset, fit, window_cost
+from hyq_mj.engine.effects.base import Effect
+
+SCANNED = ("sensor_delay",)
+"""Candidates whose one parameter trades with the windows' start states beyond first order: a delay moves every
+transition by as much as a start state fitted to the head can, so the first-order profile of the start states
+(``diagnose.profile``) misjudges it, and a least-squares refit stops short (on the steps of tuning seed 325 a hidden
+5.57 ms at 4.1 ms, where the cost from start states refitted under each delay is least near 6 ms). ``scan`` refines
+their fits."""
+SCAN_STEPS = (-1.0, 0.0, 1.0, 2.0, 3.0, 4.0)
+"""The scan's values: the fitted one moved by these many typical scales (1 ms for a delay; the refits fell 1.5-2.4 ms
+short on the tuning steps)."""
+
+
+def restarted_cost(windows: Windowset, effects: Sequence[Effect]) -> float:
+    """The training cost (``window_cost``, summed) of the model ``effects`` on ``windows`` from start states refitted
+    under it (no first-order profile); infinite where the engine refuses the model or the cost is not finite."""
+    try:
+        own = windows.restarted(effects)
+        r = own.residuals(own.predict([tuple(effects)]))[0]
+    except (ValueError, RuntimeError, ArithmeticError):
+        return float("inf")
+    cost = float(np.sum(window_cost(np.sum(r * r, axis=(1, 2)), own.counts)))
+    return cost if np.isfinite(cost) else float("inf")
+
+
+def scan(windows: Windowset, fitted: Fit) -> tuple[Fit, "Windowset | None"]:
+    """``fitted`` (one candidate of ``SCANNED``, one parameter) refined on the training ``windows``: its value moved
+    by ``SCAN_STEPS`` typical scales inside the bounds, each judged from start states refitted under it, then the
+    vertex of the parabola through the best and its neighbours. Returns the ``Fit`` at the least of these (its std
+    from the Jacobian there) and the windows restarted under it and profiled, or ``(fitted, None)`` where the fitted
+    value stays the least."""
+    (c,) = fitted.candidates
+    if c.name not in SCANNED or len(c.keys) != 1:
+        raise ValueError(f"scan refines one-parameter fits of {', '.join(SCANNED)}, got {fitted.label}")
+    t0 = time.perf_counter()
+    v, s = float(fitted.values[0][0]), float(c.scale[0])
+    grid = sorted({float(np.clip(v + k * s, c.lower[0], c.upper[0])) for k in SCAN_STEPS})
+    costs = [restarted_cost(windows, model([(c, np.array([g]))])) for g in grid]
+    i = int(np.argmin(costs))
+    if 0 < i < len(grid) - 1 and np.all(np.isfinite(costs[i - 1 : i + 2])):
+        (a, b, d), (fa, fb, fd) = grid[i - 1 : i + 2], costs[i - 1 : i + 2]
+        den = (b - a) * (fb - fd) - (b - d) * (fb - fa)
+        if den != 0.0:  # b is the least of the three: the parabola through them opens upwards, its vertex in [a, d]
+            vertex = b - 0.5 * ((b - a) ** 2 * (fb - fd) - (b - d) ** 2 * (fb - fa)) / den
+            vertex = float(np.clip(vertex, a, d))
+            grid.append(vertex)
+            costs.append(restarted_cost(windows, model([(c, np.array([vertex]))])))
+    if not np.isfinite(min(costs)):
+        return fitted, None
+    best = grid[int(np.argmin(costs))]
+    if best == v:
+        return fitted, None
+    effects = model([(c, np.array([best]))])
+    own = windows.restarted(effects).profiled(effects)
+    at = fit(own, (c,), start=[np.array([best])], max_evaluations=1)
+    return dataclasses.replace(at, evaluations=fitted.evaluations + len(costs) + at.evaluations,
+                               elapsed_s=fitted.elapsed_s + time.perf_counter() - t0,
+                               status=f"scanned {len(costs)} values from start states refitted under each"), own
