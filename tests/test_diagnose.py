@@ -159,7 +159,7 @@ def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value
     # profiled under it falls back to 4.5 ms; the scan, judging each value from start states refitted under it,
     # lands within 15 %
     from hyq_mj.blind.cases import case
-    from hyq_mj.diagnose.fit import fit
+    from hyq_mj.diagnose.fit import at, fit
     from hyq_mj.diagnose.scan import restarted_cost, scan
     from hyq_mj.diagnose.run import MAX_TRAIN, _refit, _spread
 
@@ -170,7 +170,10 @@ def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value
     train = Windowset.of(base, _spread(np.arange(0, len(base.windows), 2), MAX_TRAIN)).profiled(())
     (cand,) = candidates(("sensor_delay",))
     first = fit(train, [cand], max_evaluations=Options().evaluations, x_scale=1.0)
-    refit, _ = _refit(train, (cand,), first.values, first.effects, Options())
+    refit, refit_windows = _refit(train, (cand,), first.values, first.effects, Options())
+    same = at(refit_windows, (cand,), refit.values)  # the fit's own std, evaluated where it ended
+    np.testing.assert_allclose(same.values[0], refit.values[0])
+    np.testing.assert_allclose(same.std[0], refit.std[0], rtol=1e-9)
     scanned, own = scan(train, refit)
     assert abs(refit.values[0][0] - truth.value) > 0.15 * truth.value  # measured 0.20 short
     assert abs(scanned.values[0][0] - truth.value) < 0.15 * truth.value  # measured 0.09 over

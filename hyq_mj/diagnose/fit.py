@@ -366,3 +366,28 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
                cost=(float(np.mean(before ** 2)), float(np.mean(res ** 2))), evaluations=count[0],
                elapsed_s=time.perf_counter() - t0, status=str(result.message))
 
+
+
+def at(windows: Windowset, cands: Sequence[Candidate], values: Sequence[np.ndarray]) -> Fit:
+    """The ``Fit`` of ``cands`` at ``values`` (one (P_i,) array each, SI units, clipped to the bounds) on
+    ``windows``, without fitting: one batched evaluation of the residual and its forward finite-difference Jacobian
+    (``STEP`` scales), the std from them as in ``fit``."""
+    t0 = time.perf_counter()
+    cands = tuple(cands)
+    sizes = [len(c.keys) for c in cands]
+    lower = np.concatenate([c.lower for c in cands])
+    upper = np.concatenate([c.upper for c in cands])
+    v = np.clip(np.concatenate([np.asarray(x, dtype=float) for x in values]), lower, upper)
+    steps = STEP * np.concatenate([c.scale for c in cands])
+    h = np.where(v + steps <= upper, steps, -steps)
+    trials = [v] + [v + h * (np.arange(v.size) == m) for m in range(v.size)]
+
+    def split(x: np.ndarray) -> list[np.ndarray]:
+        return np.split(np.asarray(x, dtype=float), np.cumsum(sizes)[:-1])
+
+    res = windows.judged([model(list(zip(cands, split(t)))) for t in trials], common=True).reshape(len(trials), -1)
+    jac = ((res[1:] - res[0]) / h[:, None]).T
+    std = _std(res[0].reshape(len(windows), -1, windows.observed.shape[-1]), jac, windows.counts)
+    cost = float(np.mean(res[0] ** 2))
+    return Fit(candidates=cands, values=tuple(split(v)), std=tuple(split(std)), effects=model(list(zip(cands, split(v)))),
+               cost=(cost, cost), evaluations=1, elapsed_s=time.perf_counter() - t0, status="evaluated, not fitted")

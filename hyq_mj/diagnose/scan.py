@@ -10,7 +10,7 @@ from typing import Sequence
 import numpy as np
 
 from hyq_mj.diagnose.candidates import model
-from hyq_mj.diagnose.fit import Fit, Windowset, fit, window_cost
+from hyq_mj.diagnose.fit import Fit, Windowset, at, window_cost
 from hyq_mj.engine.effects.base import Effect
 
 SCANNED = ("sensor_delay",)
@@ -65,7 +65,7 @@ def scan(windows: Windowset, fitted: Fit) -> tuple[Fit, "Windowset | None"]:
         return fitted, None
     effects = model([(c, np.array([best]))])
     own = windows.restarted(effects).profiled(effects)
-    at = fit(own, (c,), start=[np.array([best])], max_evaluations=1)
-    return dataclasses.replace(at, evaluations=fitted.evaluations + len(costs) + at.evaluations,
+    found = at(own, (c,), [np.array([best])])
+    return dataclasses.replace(found, evaluations=fitted.evaluations + len(costs) + found.evaluations,
                                elapsed_s=fitted.elapsed_s + time.perf_counter() - t0,
                                status=f"scanned {len(costs)} values from start states refitted under each"), own
