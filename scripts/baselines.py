@@ -129,7 +129,7 @@ def main() -> None:
                                                     C.with_condition(truth, (SUPPLY,)), 500, loop), (SUPPLY,)),
             }
             for rec, _ in recs.values():  # a test too short for the horizons fails here, before any fitting
-                C.start_samples(rec, horizons)
+                C.start_samples(rec, horizons, depth=NetOptions().depth)
             print(f"[{scenario}] recordings synthesised in {time.perf_counter() - t0:.0f} s", flush=True)
             for fraction in fractions:
                 part = C.sliced(train, fraction)

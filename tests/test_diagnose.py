@@ -159,7 +159,7 @@ def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value
     # profiled under it falls back to 4.5 ms; the scan, judging each value from start states refitted under it,
     # lands within 15 %
     from hyq_mj.blind.cases import case
-    from hyq_mj.diagnose.fit import at, fit
+    from hyq_mj.diagnose.fit import fit, fit_at
     from hyq_mj.diagnose.scan import restarted_cost, scan
     from hyq_mj.diagnose.run import MAX_TRAIN, _refit, _spread
 
@@ -171,7 +171,7 @@ def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value
     (cand,) = candidates(("sensor_delay",))
     first = fit(train, [cand], max_evaluations=Options().evaluations, x_scale=1.0)
     refit, refit_windows = _refit(train, (cand,), first.values, first.effects, Options())
-    same = at(refit_windows, (cand,), refit.values)  # the fit's own std, evaluated where it ended
+    same = fit_at(refit_windows, (cand,), refit.values)  # the fit's own std, evaluated where it ended
     np.testing.assert_allclose(same.values[0], refit.values[0])
     np.testing.assert_allclose(same.std[0], refit.std[0], rtol=1e-9)
     scanned, own = scan(train, refit)
@@ -180,6 +180,6 @@ def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value
     assert own is not None and own.profile is not None
     assert restarted_cost(train, scanned.effects) < restarted_cost(train, refit.effects)
     assert np.isfinite(scanned.std[0][0]) and scanned.std[0][0] > 0
-    leak = dataclasses.replace(refit, candidates=candidates(("payload_mass",)))
-    with pytest.raises(ValueError, match="scan refines one-parameter fits of sensor_delay"):
-        scan(train, leak)
+    for other in (candidates(("payload_mass",)), (cand, cand)):
+        with pytest.raises(ValueError, match="scan refines one-parameter fits of sensor_delay"):
+            scan(train, dataclasses.replace(refit, candidates=tuple(other)))

@@ -367,11 +367,11 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
                elapsed_s=time.perf_counter() - t0, status=str(result.message))
 
 
-
-def at(windows: Windowset, cands: Sequence[Candidate], values: Sequence[np.ndarray]) -> Fit:
+def fit_at(windows: Windowset, cands: Sequence[Candidate], values: Sequence[np.ndarray]) -> Fit:
     """The ``Fit`` of ``cands`` at ``values`` (one (P_i,) array each, SI units, clipped to the bounds) on
     ``windows``, without fitting: one batched evaluation of the residual and its forward finite-difference Jacobian
-    (``STEP`` scales), the std from them as in ``fit``."""
+    (``STEP`` scales), the std from them as in ``fit``. A model the engine refuses raises, as in ``Windowset.judged``
+    (``fit`` instead penalises such a trial)."""
     t0 = time.perf_counter()
     cands = tuple(cands)
     sizes = [len(c.keys) for c in cands]
@@ -389,5 +389,6 @@ def at(windows: Windowset, cands: Sequence[Candidate], values: Sequence[np.ndarr
     jac = ((res[1:] - res[0]) / h[:, None]).T
     std = _std(res[0].reshape(len(windows), -1, windows.observed.shape[-1]), jac, windows.counts)
     cost = float(np.mean(res[0] ** 2))
-    return Fit(candidates=cands, values=tuple(split(v)), std=tuple(split(std)), effects=model(list(zip(cands, split(v)))),
-               cost=(cost, cost), evaluations=1, elapsed_s=time.perf_counter() - t0, status="evaluated, not fitted")
+    return Fit(candidates=cands, values=tuple(split(v)), std=tuple(split(std)),
+               effects=model(list(zip(cands, split(v)))), cost=(cost, cost), evaluations=1,
+               elapsed_s=time.perf_counter() - t0, status="evaluated, not fitted")
