@@ -274,6 +274,13 @@ def _std(r3: np.ndarray, jac: np.ndarray, counts: np.ndarray) -> np.ndarray:
     return np.sqrt(np.maximum(np.maximum(gauss_newton, sandwich), 0.0))
 
 
+def _trials(v: np.ndarray, steps: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+    """A forward finite difference's rows at the parameters ``v`` (P,): the steps ``h`` (P,), ``steps`` up or, where
+    that would leave the ``upper`` bound, down; and the trials ``[v, v + h_0 e_0, ..., v + h_P-1 e_P-1]``."""
+    h = np.where(v + steps <= upper, steps, -steps)
+    return h, [v] + [v + h * (np.arange(v.size) == m) for m in range(v.size)]
+
+
 def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.ndarray] | None = None,
         fixed: Sequence[tuple[Candidate, np.ndarray]] = (), max_evaluations: int = MAX_EVALUATIONS,
         x_scale: float | None = None) -> Fit:
@@ -312,8 +319,7 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
         key = np.asarray(v, dtype=float).tobytes()
         if key in cache:
             return cache[key]
-        h = np.where(v + steps <= upper, steps, -steps)
-        trials = [v] + [v + h * (np.arange(v.size) == m) for m in range(v.size)]
+        h, trials = _trials(v, steps, upper)
         count[0] += 1
         try:
             res = windows.judged([effects_of(t) for t in trials], common=True).reshape(len(trials), -1)
@@ -379,8 +385,7 @@ def fit_at(windows: Windowset, cands: Sequence[Candidate], values: Sequence[np.n
     upper = np.concatenate([c.upper for c in cands])
     v = np.clip(np.concatenate([np.asarray(x, dtype=float) for x in values]), lower, upper)
     steps = STEP * np.concatenate([c.scale for c in cands])
-    h = np.where(v + steps <= upper, steps, -steps)
-    trials = [v] + [v + h * (np.arange(v.size) == m) for m in range(v.size)]
+    h, trials = _trials(v, steps, upper)
 
     def split(x: np.ndarray) -> list[np.ndarray]:
         return np.split(np.asarray(x, dtype=float), np.cumsum(sizes)[:-1])
