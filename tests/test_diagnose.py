@@ -180,6 +180,45 @@ def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value
     assert own is not None and own.profile is not None
     assert restarted_cost(train, scanned.effects) < restarted_cost(train, refit.effects)
     assert np.isfinite(scanned.std[0][0]) and scanned.std[0][0] > 0
-    for other in (candidates(("payload_mass",)), (cand, cand)):
-        with pytest.raises(ValueError, match="scan refines one-parameter fits of sensor_delay"):
+    for other in (candidates(("bulk_modulus",)), (cand, cand)):
+        with pytest.raises(ValueError, match="scan refines one-parameter fits of sensor_delay, payload_mass"):
             scan(train, dataclasses.replace(refit, candidates=tuple(other)))
+
+
+def test_a_payload_on_a_hold_is_scanned_on_a_grid_relative_to_its_fit() -> None:
+    # on a hold a payload's load is taken up by start states fitted to each head: on development seed 532 (2.35 kg
+    # hidden) the refit from start states restarted under the first fit stops well short; the scan over 0.9-1.7
+    # times it, each value judged from start states refitted under it, lands within 15 %
+    from hyq_mj.blind.cases import case
+    from hyq_mj.diagnose.fit import fit
+    from hyq_mj.diagnose.scan import SCANNED, restarted_cost, scan
+    from hyq_mj.diagnose.run import MAX_TRAIN, _refit, _spread
+
+    c = case(532)
+    (truth,) = c.truths
+    assert (truth.name, c.synthesis.excitation) == ("payload_mass", "hold")
+    base = replay(synthesise(c.synthesis))
+    train = Windowset.of(base, _spread(np.arange(0, len(base.windows), 2), MAX_TRAIN)).profiled(())
+    (cand,) = candidates(("payload_mass",))
+    first = fit(train, [cand], max_evaluations=Options().evaluations, x_scale=1.0)
+    refit, _ = _refit(train, (cand,), first.values, first.effects, Options())
+    scanned, own = scan(train, refit)
+    assert refit.values[0][0] < 0.85 * truth.value
+    assert abs(scanned.values[0][0] - truth.value) < 0.15 * truth.value
+    assert own is not None and restarted_cost(train, scanned.effects) < restarted_cost(train, refit.effects)
+    grid = SCANNED["payload_mass"].values(cand, float(refit.values[0][0]))
+    np.testing.assert_allclose(grid[0] / refit.values[0][0], 0.9)
+    np.testing.assert_allclose(grid[-1] / refit.values[0][0], 1.7)
+
+
+def test_a_scan_grid_must_hold_the_fitted_value() -> None:
+    from hyq_mj.diagnose.scan import Grid
+
+    with pytest.raises(ValueError, match="at least three"):
+        Grid((0.0, 1.0))
+    with pytest.raises(ValueError, match="fitted value itself"):
+        Grid((0.5, 1.5, 2.0), relative=False)
+    with pytest.raises(ValueError, match="positive"):
+        Grid((-1.0, 1.0, 2.0), relative=True)
+    (cand,) = candidates(("sensor_delay",))
+    assert Grid((-1.0, 0.0, 1.0)).values(cand, 0.0005) == [0.0, 0.0005, 0.0015]  # clipped at the bound, sorted

@@ -6,8 +6,8 @@
 2. ``screen``: every candidate probed on both sides of its null value at ``PROBES`` typical scales and one
    Gauss-Newton step, all rows of one batch; the best ``fit_top`` are fitted, each from its best probe.
 3. The best ``refine_top`` fits are refitted from start states re-estimated under them and judged from their own;
-   a single sensor delay's refit is then scanned (``diagnose.scan``: a delay trades with the start states beyond
-   the first order the refit sees).
+   a single sensor delay's or payload's refit is then scanned (``diagnose.scan``: they trade with the start states
+   beyond the first order the refit sees).
 4. Forward selection: a second screen with the best effect in every row, the best ``pair_top`` partners fitted
    with it; a pair is kept by ``select.accept_pair``.
 5. ``select.verdict``.

@@ -1,27 +1,63 @@
-"""Refining a fit whose parameter trades with the windows' start states beyond first order (a sensor delay): a scan
-of its value, each judged from start states refitted under it."""
+"""Refining a fit whose parameter trades with the windows' start states beyond first order (a sensor delay, a payload
+on a hold): a scan of its value, each judged from start states refitted under it."""
 
 from __future__ import annotations
 
 import dataclasses
 import time
+import types
 from typing import Sequence
 
 import numpy as np
 
-from hyq_mj.diagnose.candidates import model
+from hyq_mj.diagnose.candidates import Candidate, model
 from hyq_mj.diagnose.fit import Fit, Windowset, fit_at, window_cost
 from hyq_mj.engine.effects.base import Effect
 
-SCANNED = ("sensor_delay",)
-"""Candidates whose one parameter trades with the windows' start states beyond first order: a delay moves every
-transition by as much as a start state fitted to the head can, so the first-order profile of the start states
-(``diagnose.profile``) misjudges it, and a least-squares refit stops short (on the steps of tuning seed 325 a hidden
-5.57 ms at 4.1 ms, where the cost from start states refitted under each delay is least near 6 ms). ``scan`` refines
-their fits."""
-SCAN_STEPS = (-1.0, 0.0, 1.0, 2.0, 3.0, 4.0)
-"""The scan's values: the fitted one moved by these many typical scales (1 ms for a delay; the refits fell 1.5-2.4 ms
-short on the tuning steps)."""
+
+@dataclasses.dataclass(frozen=True)
+class Grid:
+    """The values a scan judges around a fitted value ``v``: ``v + k s`` for the ``steps`` k in typical scales
+    ``s`` of the parameter, or ``v f`` for the ``steps`` f where ``relative``.
+
+    Attributes:
+      steps: (G,) the steps, 0 (or 1 where ``relative``) among them: the fitted value itself.
+      relative: whether the steps are factors of the fitted value.
+    """
+
+    steps: tuple[float, ...]
+    relative: bool = False
+
+    def __post_init__(self) -> None:
+        if len(self.steps) < 3 or not all(np.isfinite(self.steps)):
+            raise ValueError(f"a scan's grid needs at least three finite steps, got {self.steps}")
+        if (1.0 if self.relative else 0.0) not in self.steps:
+            raise ValueError(f"a scan's grid must hold the fitted value itself (step {1.0 if self.relative else 0.0})")
+        if self.relative and min(self.steps) <= 0.0:
+            raise ValueError(f"a relative grid's factors must be positive, got {self.steps}")
+
+    def values(self, c: Candidate, v: float) -> list[float]:
+        """The sorted distinct values for candidate ``c`` (one parameter) fitted at ``v``, inside its bounds."""
+        raw = [v * f for f in self.steps] if self.relative else [v + k * float(c.scale[0]) for k in self.steps]
+        return sorted({float(np.clip(x, c.lower[0], c.upper[0])) for x in raw})
+
+
+SCANNED = types.MappingProxyType({
+    "sensor_delay": Grid((-1.0, 0.0, 1.0, 2.0, 3.0, 4.0)),
+    "payload_mass": Grid((0.9, 1.0, 1.1, 1.2, 1.35, 1.5, 1.7), relative=True),
+})
+"""The candidates whose one parameter trades with the windows' start states beyond first order, so that the
+first-order profile of the start states (``diagnose.profile``) misjudges it and a least-squares refit stops short,
+and the grid ``scan`` refines their fits on.
+
+- A delay moves every transition by as much as a start state fitted to the head can: on the steps of tuning seed
+  325 a hidden 5.57 ms was refitted at 4.1 ms, where the cost from start states refitted under each delay is least
+  near 6 ms. Its grid is -1 to +4 typical scales (1 ms): the refits fell 1.5-2.4 ms short on the tuning steps.
+- A payload on a hold changes the load the loop holds, which start velocities and pressures fitted to each head
+  take up: on development seed 532 (a hold, 2.35 kg hidden) the profiled training cost was least near 1.2 kg and
+  the refit stopped at 1.67 kg, while from start states refitted under each mass the cost is least at the truth.
+  The refits on holds fell 10-39 % short, so its grid is 0.9 to 1.7 times the fitted mass; on the motions the
+  payload fits were 0-8 % off."""
 
 
 def restarted_cost(windows: Windowset, effects: Sequence[Effect]) -> tuple[float, Windowset | None]:
@@ -39,7 +75,7 @@ def restarted_cost(windows: Windowset, effects: Sequence[Effect]) -> tuple[float
 
 def scan(windows: Windowset, fitted: Fit) -> tuple[Fit, Windowset | None]:
     """``fitted`` (one candidate of ``SCANNED``, one parameter) refined on the training ``windows``: its value moved
-    by ``SCAN_STEPS`` typical scales inside the bounds, each judged from start states refitted under it, then the
+    over the candidate's ``Grid`` inside the bounds, each judged from start states refitted under it, then the
     vertex of the parabola through the best and its neighbours (a least at an end of the grid is kept as it is).
     Returns the ``Fit`` at the least of these (``fit_at``: its std from the Jacobian there) and the windows restarted
     under it and profiled; ``(fitted, None)`` where the fitted value stays the least or no cost is finite."""
@@ -47,8 +83,8 @@ def scan(windows: Windowset, fitted: Fit) -> tuple[Fit, Windowset | None]:
         raise ValueError(f"scan refines one-parameter fits of {', '.join(SCANNED)}, got {fitted.label}")
     (c,) = fitted.candidates
     t0 = time.perf_counter()
-    v, s = float(fitted.values[0][0]), float(c.scale[0])
-    grid = sorted({float(np.clip(v + k * s, c.lower[0], c.upper[0])) for k in SCAN_STEPS})
+    v = float(fitted.values[0][0])
+    grid = SCANNED[c.name].values(c, v)
     judged = [restarted_cost(windows, model([(c, np.array([g]))])) for g in grid]
     i = int(np.argmin([cost for cost, _ in judged]))
     if 0 < i < len(grid) - 1 and all(np.isfinite(cost) for cost, _ in judged[i - 1 : i + 2]):
@@ -56,7 +92,7 @@ def scan(windows: Windowset, fitted: Fit) -> tuple[Fit, Windowset | None]:
         den = (b - a) * (fb - fd) - (b - d) * (fb - fa)
         if den != 0.0:  # b is the least of the three: the parabola through them opens upwards, its vertex in [a, d]
             vertex = float(np.clip(b - 0.5 * ((b - a) ** 2 * (fb - fd) - (b - d) ** 2 * (fb - fa)) / den, a, d))
-            if abs(vertex - b) > 0.05 * s:  # not a value already judged
+            if abs(vertex - b) > 0.05 * min(b - a, d - b):  # not a value already judged
                 grid.append(vertex)
                 judged.append(restarted_cost(windows, model([(c, np.array([vertex]))])))
     k = int(np.argmin([cost for cost, _ in judged]))
