@@ -56,8 +56,8 @@ and the grid ``scan`` refines their fits on.
 - A payload on a hold changes the load the loop holds, which start velocities and pressures fitted to each head
   take up: on development seed 532 (a hold, 2.35 kg hidden) the profiled training cost was least near 1.2 kg and
   the refit stopped at 1.67 kg, while from start states refitted under each mass the cost is least at the truth.
-  The refits on holds fell 10-39 % short, so its grid is 0.9 to 1.7 times the fitted mass; on the motions the
-  payload fits were 0-8 % off."""
+  The refits on holds fell up to 39 % short (10 % on seed 250, 29 % on 532, 39 % on tuning seed 2527), so its
+  grid is 0.9 to 1.7 times the fitted mass; on the motions the payload fits were 0-8 % off."""
 
 
 def restarted_cost(windows: Windowset, effects: Sequence[Effect]) -> tuple[float, Windowset | None]:
