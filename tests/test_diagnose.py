@@ -153,24 +153,34 @@ def test_the_verdict_sentence_says_when_a_parameter_is_not_identified() -> None:
     assert "size = 0.04 1 (not identified by this recording)" in text and "asymmetry = 0.1 ± 0.02 1" in text
 
 
+def _refit_for_scan(seed: int, name: str, excitation: str):
+    """Blind case ``seed`` (one hidden ``name`` under ``excitation``): its truth, training windows (profiled under
+    the nominal model), the candidate, and the diagnosis's refit of it from start states restarted under a first
+    fit from the null value, with the windows of that refit."""
+    from hyq_mj.blind.cases import case
+    from hyq_mj.diagnose.fit import fit
+    from hyq_mj.diagnose.run import MAX_TRAIN, _refit, _spread
+
+    c = case(seed)
+    (truth,) = c.truths
+    assert (truth.name, c.synthesis.excitation) == (name, excitation)
+    base = replay(synthesise(c.synthesis))
+    train = Windowset.of(base, _spread(np.arange(0, len(base.windows), 2), MAX_TRAIN)).profiled(())
+    (cand,) = candidates((name,))
+    first = fit(train, [cand], max_evaluations=Options().evaluations, x_scale=1.0)
+    refit, refit_windows = _refit(train, (cand,), first.values, first.effects, Options())
+    return truth, train, cand, refit, refit_windows
+
+
 def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value() -> None:
     # a delay trades with the start states beyond first order: on the steps of tuning seed 325 (5.57 ms hidden) a
     # first fit from the nominal start states reaches 6.5 ms, and least squares on the windows restarted and
     # profiled under it falls back to 4.5 ms; the scan, judging each value from start states refitted under it,
     # lands within 15 %
-    from hyq_mj.blind.cases import case
-    from hyq_mj.diagnose.fit import fit, fit_at
+    from hyq_mj.diagnose.fit import fit_at
     from hyq_mj.diagnose.scan import restarted_cost, scan
-    from hyq_mj.diagnose.run import MAX_TRAIN, _refit, _spread
 
-    c = case(325)
-    (truth,) = c.truths
-    assert (truth.name, c.synthesis.excitation) == ("sensor_delay", "steps")
-    base = replay(synthesise(c.synthesis))
-    train = Windowset.of(base, _spread(np.arange(0, len(base.windows), 2), MAX_TRAIN)).profiled(())
-    (cand,) = candidates(("sensor_delay",))
-    first = fit(train, [cand], max_evaluations=Options().evaluations, x_scale=1.0)
-    refit, refit_windows = _refit(train, (cand,), first.values, first.effects, Options())
+    truth, train, cand, refit, refit_windows = _refit_for_scan(325, "sensor_delay", "steps")
     same = fit_at(refit_windows, (cand,), refit.values)  # the fit's own std, evaluated where it ended
     np.testing.assert_allclose(same.values[0], refit.values[0])
     np.testing.assert_allclose(same.std[0], refit.std[0], rtol=1e-9)
@@ -189,19 +199,9 @@ def test_a_payload_on_a_hold_is_scanned_on_a_grid_relative_to_its_fit() -> None:
     # on a hold a payload's load is taken up by start states fitted to each head: on development seed 532 (2.35 kg
     # hidden) the refit from start states restarted under the first fit stops well short; the scan over 0.9-1.7
     # times it, each value judged from start states refitted under it, lands within 15 %
-    from hyq_mj.blind.cases import case
-    from hyq_mj.diagnose.fit import fit
     from hyq_mj.diagnose.scan import SCANNED, restarted_cost, scan
-    from hyq_mj.diagnose.run import MAX_TRAIN, _refit, _spread
 
-    c = case(532)
-    (truth,) = c.truths
-    assert (truth.name, c.synthesis.excitation) == ("payload_mass", "hold")
-    base = replay(synthesise(c.synthesis))
-    train = Windowset.of(base, _spread(np.arange(0, len(base.windows), 2), MAX_TRAIN)).profiled(())
-    (cand,) = candidates(("payload_mass",))
-    first = fit(train, [cand], max_evaluations=Options().evaluations, x_scale=1.0)
-    refit, _ = _refit(train, (cand,), first.values, first.effects, Options())
+    truth, train, cand, refit, _ = _refit_for_scan(532, "payload_mass", "hold")
     scanned, own = scan(train, refit)
     assert refit.values[0][0] < 0.85 * truth.value
     assert abs(scanned.values[0][0] - truth.value) < 0.15 * truth.value
