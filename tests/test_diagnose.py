@@ -222,3 +222,29 @@ def test_a_scan_grid_must_hold_the_fitted_value() -> None:
         Grid((-1.0, 1.0, 2.0), relative=True)
     (cand,) = candidates(("sensor_delay",))
     assert Grid((-1.0, 0.0, 1.0)).values(cand, 0.0005) == [0.0, 0.0005, 0.0015]  # clipped at the bound, sorted
+
+
+def test_every_significant_fit_of_a_scanned_candidate_is_refined() -> None:
+    # The best ``top`` first fits are refined, and below them only a single delay's or payload's fit whose held-out
+    # score is positive: a payload ranked fourth on a hold is refitted and scanned, an insignificant one is not.
+    from hyq_mj.diagnose.fit import Fit
+    from hyq_mj.diagnose.run import to_refine
+    from hyq_mj.diagnose.select import Score
+
+    by = {c.label: c for c in candidates()}
+
+    def judged(label: str, after: float) -> Score:
+        c = by[label]
+        f = Fit(candidates=(c,), values=(c.null.copy(),), std=(np.zeros_like(c.null),), effects=(), cost=(1.0, 1.0),
+                evaluations=0, elapsed_s=0.0, status="")
+        return Score(fit=f, before=1000.0, after=after, n=1000, per_channel=np.zeros((1, 2)),
+                     per_window=np.zeros((1, 2)))
+
+    first = [judged("friction[knee]", 50.0), judged("internal_leakage[knee]", 300.0),
+             judged("external_leakage[knee B]", 450.0), judged("payload_mass", 280.0),
+             judged("bulk_modulus", 500.0), judged("sensor_delay", 1100.0)]
+    assert first[3].score > 0 > first[5].score
+    assert [s.label for s in to_refine(first, 3)] == [
+        "friction[knee]", "internal_leakage[knee]", "external_leakage[knee B]", "payload_mass"]
+    assert [s.label for s in to_refine(first, 1)] == ["friction[knee]", "payload_mass"]
+    assert [s.label for s in to_refine(first, 6)] == [s.label for s in first]

@@ -5,9 +5,10 @@
    (``Windowset.profiled``, ``diagnose.profile``).
 2. ``screen``: every candidate probed on both sides of its null value at ``PROBES`` typical scales and one
    Gauss-Newton step, all rows of one batch; the best ``fit_top`` are fitted, each from its best probe.
-3. The best ``refine_top`` fits are refitted from start states re-estimated under them and judged from their own;
-   a single sensor delay's or payload's refit is then scanned (``diagnose.scan``: they trade with the start states
-   beyond the first order the refit sees).
+3. The best ``refine_top`` fits, and every other significant fit of a sensor delay or a payload (``to_refine``),
+   are refitted from start states re-estimated under them and judged from their own; a single sensor delay's or
+   payload's refit is then scanned (``diagnose.scan``: they trade with the start states beyond the first order the
+   refit sees).
 4. Forward selection: a second screen with the best effect in every row, the best ``pair_top`` partners fitted
    with it; a pair is kept by ``select.accept_pair``.
 5. ``select.verdict``.
@@ -47,7 +48,8 @@ class Options:
       pair_top: second candidates fitted beside the best one (the best of a second screen with it in every row).
       max_train, max_held: the most training and held-out windows.
       evaluations: least-squares evaluations of a first fit (from the nominal start states).
-      refine_top: the best first fits refitted from start states re-estimated under them.
+      refine_top: the best first fits refitted from start states re-estimated under them (and every significant
+        fit of a scanned candidate ranked lower: ``to_refine``).
       refit_evaluations: least-squares evaluations of such a refit.
       thresholds: the verdict's thresholds.
     """
@@ -231,7 +233,7 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     refined: list[Score] = []
     held0 = held.restarted(())  # the nominal model judged from start states estimated as often as the others'
     starts: dict[str, Windowset] = {}
-    for s in first_pass[: options.refine_top]:
+    for s in to_refine(first_pass, options.refine_top):
         say(f"refitting {s.fit.label} from its own start states")
         again, own_train = _refit(train, s.fit.candidates, s.fit.values, s.fit.effects, options)
         if len(again.candidates) == 1 and again.candidates[0].name in SCANNED:
@@ -271,6 +273,16 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     return Diagnosis(recording=recording, replay=base, train=train, held=held, tried=tried, ranking=tuple(scores),
                      selected=final, verdict=answer, predicted=predicted, elapsed_s=time.perf_counter() - t0,
                      pairs=tuple(pairs), thresholds=options.thresholds)
+
+
+def to_refine(first_pass: Sequence[Score], top: int) -> list[Score]:
+    """The first-pass scores (ranked) whose fits are refitted from their own start states: the best ``top``, then
+    every later significant (score > 0) single fit of a ``SCANNED`` candidate. The first-order profile misjudges
+    those most: on development holds with a payload (seeds 346, 512, 520) the payload ranked fourth or fifth behind
+    a knee friction, and refitted and scanned it wins (1.6, 0.3 and 1.2 % off)."""
+    best = list(first_pass[:top])
+    return best + [s for s in first_pass[top:] if len(s.fit.candidates) == 1
+                   and s.fit.candidates[0].name in SCANNED and s.score > 0]
 
 
 def _refit(train: Windowset, cands: Sequence[Candidate], values: Sequence[np.ndarray], effects, options: Options
