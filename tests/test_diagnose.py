@@ -248,3 +248,22 @@ def test_every_significant_fit_of_a_scanned_candidate_is_refined() -> None:
         "friction[knee]", "internal_leakage[knee]", "external_leakage[knee B]", "payload_mass"]
     assert [s.label for s in to_refine(first, 1)] == ["friction[knee]", "payload_mass"]
     assert [s.label for s in to_refine(first, 6)] == [s.label for s in first]
+
+
+def test_a_parameters_std_does_not_depend_on_its_units_beside_another() -> None:
+    # a pair in SI units: a conductance's column is ~1e13 times a payload's; the raw normal matrix's pseudo-inverse
+    # dropped the payload's direction and gave it a std of ~0. Scaled columns give each the std it has in any units,
+    # and two nearly dependent columns give NaN, not an exact parameter
+    from hyq_mj.diagnose.fit import _std
+
+    rng = np.random.default_rng(2)
+    k, n, c = 10, 50, 2
+    jac = rng.normal(size=(k * n * c, 2))
+    counts = np.full(k, n * c)
+    r3 = rng.normal(size=(k, n, c))
+    plain = _std(r3, jac, counts)
+    units = np.array([1.0, 1e13])
+    np.testing.assert_allclose(_std(r3, jac * units, counts), plain / units, rtol=1e-6)
+    assert np.all(np.isfinite(plain)) and np.all(plain > 0)
+    twins = np.column_stack([jac[:, 0], jac[:, 0] * (1.0 + 1e-9 * rng.normal(size=k * n * c))])
+    assert np.all(np.isnan(_std(r3, twins, counts)))

@@ -241,6 +241,11 @@ def _effective_samples(r: np.ndarray) -> float:
     return r.size * (1.0 - rho) / (1.0 + rho)
 
 
+RCOND = 1e-10
+"""Eigenvalues of the column-scaled normal matrix (unit diagonal) below this times its largest are directions the
+residual does not fix: two columns closer than about 1e-5 rad in angle."""
+
+
 def variances(r3: np.ndarray, jac: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(P,), (P,): the Gauss-Newton and the cluster-robust (sandwich) variances of fitted parameters, from the
     residuals ``r3`` (K, n, C) and their Jacobian ``jac`` (K n C, P), each window weighted by its own variance
@@ -248,21 +253,31 @@ def variances(r3: np.ndarray, jac: np.ndarray, counts: np.ndarray) -> tuple[np.n
     samples (lag-one autocorrelation); the sandwich takes the windows as clusters, which holds when the residual is
     model error that repeats within a window rather than independent noise. Neither sees a bias that all windows
     share. NaN for a parameter that moves no residual (a flat cost: under the paper's loop a valve overlap between
-    two of the recorded commands' levels moves nothing, and a pseudo-inverse would call it exact) and where the
-    normal matrix cannot be inverted."""
+    two of the recorded commands' levels moves nothing, and a pseudo-inverse would call it exact), for one with a
+    part in a direction the residual does not fix (two nearly dependent columns), and where the normal matrix
+    cannot be inverted. The columns are scaled to unit length first: in SI units a pair's columns can lie 1e10-1e14
+    apart (a leak's conductance of about 1e-13 m³/(s·Pa) beside a delay in s or a payload in kg), and a
+    pseudo-inverse of the raw normal matrix (cutoff 1e-15 of its largest eigenvalue) dropped the smaller one's
+    direction and called that parameter exact: the relative stds of 1e-24 and 1e-30 of fresh blind cases 3146 and
+    3170, a leak beside a delay and beside a payload."""
     k, p = r3.shape[0], jac.shape[1]
     m_w = r3[0].size
     weight = np.repeat(1.0 / np.sqrt(1.0 + np.sum(r3 ** 2, axis=(1, 2)) / counts), m_w)
     wres, wjac = r3.reshape(-1) * weight, jac * weight[:, None]
+    norms = np.sqrt(np.sum(wjac * wjac, axis=0))  # (P,)
+    flat = ~(norms > 0.0)  # (P,) no residual moves with the parameter: not identified
+    unit = 1.0 / np.where(flat, 1.0, norms)
     try:
-        inverse = np.linalg.pinv(wjac.T @ wjac)
+        w, v = np.linalg.eigh((wjac * unit).T @ (wjac * unit))  # unit diagonal where not flat
     except np.linalg.LinAlgError:
         return np.full(p, np.nan), np.full(p, np.nan)
+    kept = w > RCOND * max(float(w.max()), 0.0)
+    inverse = (v[:, kept] / w[kept]) @ v[:, kept].T * np.outer(unit, unit)
+    flat |= np.sum(v[:, ~kept] ** 2, axis=1) > 1e-6  # a part in a dropped direction: not fixed by the residual
     gauss_newton = np.diag(inverse) * float(wres @ wres) / max(_effective_samples(r3) - p, 1.0)
     per_window = np.einsum("kmp,km->kp", wjac.reshape(k, m_w, p), wres.reshape(k, m_w))  # (K, P) score per window
     meat = per_window.T @ per_window * (k / max(k - 1, 1))
     sandwich = np.diag(inverse @ meat @ inverse)
-    flat = ~(np.sum(wjac * wjac, axis=0) > 0.0)  # (P,) no residual moves with the parameter: not identified
     return np.where(flat, np.nan, gauss_newton), np.where(flat, np.nan, sandwich)
 
 
