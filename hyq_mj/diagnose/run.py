@@ -25,7 +25,7 @@ import numpy as np
 from hyq_mj.compare.replay import Replay, replay
 from hyq_mj.diagnose.candidates import PRESSURE_ONLY, Candidate, applies, candidates
 from hyq_mj.diagnose.fit import STEP, Fit, Windowset, fit, window_cost
-from hyq_mj.diagnose.scan import SCANNED, scan
+from hyq_mj.diagnose.scan import scan, scans
 from hyq_mj.diagnose.select import (Score, Thresholds, accept_pair, first_finding, ranked, score, significant,
                                    verdict)
 from hyq_mj.recordings.base import Recording
@@ -236,7 +236,7 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     for s in to_refine(first_pass, options.refine_top):
         say(f"refitting {s.fit.label} from its own start states")
         again, own_train = _refit(train, s.fit.candidates, s.fit.values, s.fit.effects, options)
-        if len(again.candidates) == 1 and again.candidates[0].name in SCANNED:
+        if scans(again):
             say(f"scanning {again.label} from start states refitted under each value")
             scanned, own = scan(train, again)
             if own is not None:
@@ -280,9 +280,7 @@ def to_refine(first_pass: Sequence[Score], top: int) -> list[Score]:
     every later significant (score > 0) single fit of a ``SCANNED`` candidate. The first-order profile misjudges
     those most: on development holds with a payload (seeds 346, 512, 520) the payload ranked fourth or fifth behind
     a knee friction, and refitted and scanned it wins (1.6, 0.3 and 1.2 % off)."""
-    best = list(first_pass[:top])
-    return best + [s for s in first_pass[top:] if len(s.fit.candidates) == 1
-                   and s.fit.candidates[0].name in SCANNED and s.score > 0]
+    return list(first_pass[:top]) + [s for s in first_pass[top:] if scans(s.fit) and s.score > 0]
 
 
 def _refit(train: Windowset, cands: Sequence[Candidate], values: Sequence[np.ndarray], effects, options: Options

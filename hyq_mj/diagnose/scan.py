@@ -73,13 +73,18 @@ def restarted_cost(windows: Windowset, effects: Sequence[Effect]) -> tuple[float
     return (cost, own) if np.isfinite(cost) else (float("inf"), None)
 
 
+def scans(fitted: Fit) -> bool:
+    """Whether ``scan`` refines ``fitted``: one candidate of ``SCANNED``, with one parameter."""
+    return len(fitted.candidates) == 1 and fitted.candidates[0].name in SCANNED and len(fitted.candidates[0].keys) == 1
+
+
 def scan(windows: Windowset, fitted: Fit) -> tuple[Fit, Windowset | None]:
     """``fitted`` (one candidate of ``SCANNED``, one parameter) refined on the training ``windows``: its value moved
     over the candidate's ``Grid`` inside the bounds, each judged from start states refitted under it, then the
     vertex of the parabola through the best and its neighbours (a least at an end of the grid is kept as it is).
     Returns the ``Fit`` at the least of these (``fit_at``: its std from the Jacobian there) and the windows restarted
     under it and profiled; ``(fitted, None)`` where the fitted value stays the least or no cost is finite."""
-    if len(fitted.candidates) != 1 or fitted.candidates[0].name not in SCANNED or len(fitted.candidates[0].keys) != 1:
+    if not scans(fitted):
         raise ValueError(f"scan refines one-parameter fits of {', '.join(SCANNED)}, got {fitted.label}")
     (c,) = fitted.candidates
     t0 = time.perf_counter()
