@@ -54,6 +54,19 @@ def test_hidden_knee_leak_is_found_with_its_conductance(leak) -> None:
     assert after["q_knee"] < 0.5 * before["q_knee"]
 
 
+def test_a_diagnosis_batched_equals_its_plain_reference(leak) -> None:
+    # batched (fits side by side, start states of many models in one fit) against every fit alone: the same
+    # diagnosis to the last bit
+    plain = diagnose(leak.recording, options=dataclasses.replace(FAST, batched=False))
+    assert plain.verdict == leak.verdict and len(plain.pairs) == len(leak.pairs) > 0
+    for a, b in zip(leak.ranking + leak.pairs, plain.ranking + plain.pairs):
+        assert (a.fit.label, a.before, a.after) == (b.fit.label, b.before, b.after)
+        for x, y, sx, sy in zip(a.fit.values, b.fit.values, a.fit.std, b.fit.std):
+            np.testing.assert_array_equal(x, y)
+            np.testing.assert_array_equal(sx, sy)
+    np.testing.assert_array_equal(leak.predicted, plain.predicted)
+
+
 def test_clean_recording_is_none() -> None:
     d = diagnose(_recording(()), options=FAST)
     assert d.verdict == "none"
@@ -80,6 +93,55 @@ def test_start_states_under_an_encoder_offset_start_from_the_true_angles() -> No
     hip = base.observations.names.index("q_hip")
     rms = np.sqrt(np.mean(own.residuals(own.predict([model]))[0, :, :, hip] ** 2))
     assert rms < 20.0  # noise units; the offset itself is 0.02 / 2.3e-5 = 870
+
+
+def test_start_states_of_many_models_fitted_at_once_equal_each_fitted_alone() -> None:
+    # restarted_many puts every model's windows in one state fit (per-row effects): each window's fit is its own,
+    # so the states must be those of separate restarts, an encoder offset's shifted angles included
+    offset = (fx.EncoderOffset(offset=(0.02, 0.0)),)
+    rec = synthesise(Synthesis(excitation="hold", duration=2.0, effects=offset, seed=5, fine=False, controller="p"))
+    base = replay(rec)
+    held = Windowset.of(base, np.arange(len(base.windows)))
+    models = [(), offset, (fx.ExternalLeakage(conductance=((0.0, 0.0), (LEAK, 0.0))),)]
+    many = held.restarted_many(models)
+    assert len(many) == 3 and held.restarted_many([]) == []
+    for m, fast in zip(models, many):
+        plain = held.restarted(m)  # a fit of its own windows alone
+        np.testing.assert_array_equal(fast.x, plain.x)
+        assert fast.offset == plain.offset and fast.profile is None
+    assert many[1].offset == (0.02, 0.0) and not np.allclose(many[0].x, many[2].x)
+
+
+def test_fits_run_side_by_side_equal_fits_run_one_after_another() -> None:
+    # Lockstep gathers the fits' rollouts into one batch: each fit must end exactly where it ends alone, and a model
+    # the engine refuses (a negative payload fails its validation) must fail only its own fit's rows
+    from hyq_mj.diagnose.fit import fit
+    from hyq_mj.diagnose.lockstep import Lockstep
+
+    base = replay(_recording((fx.ExternalLeakage(conductance=((0.0, 0.0), (LEAK, 0.0))),)))
+    train = Windowset.of(base, np.arange(0, len(base.windows), 2)).profiled(())
+    cands = [c for c in candidates(("external_leakage", "friction")) if c.joints == ("knee",)][:3]
+    alone = [fit(train, [c], max_evaluations=3) for c in cands]
+    step = Lockstep()
+    together = step.run([lambda ls, c=c: fit(train, [c], max_evaluations=3, lockstep=ls) for c in cands])
+    for a, b in zip(alone, together):
+        assert a.label == b.label and a.evaluations == b.evaluations
+        np.testing.assert_array_equal(a.values[0], b.values[0])
+    assert step.requests > step.batches  # gathered: fewer rollouts than requests
+    friction = [c for c in candidates(("friction",)) if c.joints == ("knee",)][0]
+    refused = model([(friction, friction.lower.copy())])  # a dry level below zero: the friction law refuses it
+
+    def ask(rows):
+        def task(ls):
+            try:
+                return ls.judged(train, rows)
+            except ValueError as e:
+                return e
+        return task
+
+    good, bad = step.run([ask([()]), ask([refused])])
+    np.testing.assert_array_equal(good, train.judged([()]))
+    assert isinstance(bad, ValueError) and "friction on the knee" in str(bad)
 
 
 def test_a_parameters_std_covers_model_error_shared_within_windows() -> None:
@@ -168,7 +230,8 @@ def _refit_for_scan(seed: int, name: str, excitation: str):
     train = Windowset.of(base, _spread(np.arange(0, len(base.windows), 2), MAX_TRAIN)).profiled(())
     (cand,) = candidates((name,))
     first = fit(train, [cand], max_evaluations=Options().evaluations, x_scale=1.0)
-    refit, refit_windows = _refit(train, (cand,), first.values, first.effects, Options())
+    refit_windows = train.restarted(first.effects).profiled(first.effects)
+    refit = _refit(refit_windows, (cand,), first.values, Options())
     return truth, train, cand, refit, refit_windows
 
 
@@ -178,7 +241,7 @@ def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value
     # profiled under it falls back to 4.5 ms; the scan, judging each value from start states refitted under it,
     # lands within 15 %
     from hyq_mj.diagnose.fit import fit_at
-    from hyq_mj.diagnose.scan import restarted_cost, scan
+    from hyq_mj.diagnose.scan import restarted_costs, scan
 
     truth, train, cand, refit, refit_windows = _refit_for_scan(325, "sensor_delay", "steps")
     same = fit_at(refit_windows, (cand,), refit.values)  # the fit's own std, evaluated where it ended
@@ -188,7 +251,8 @@ def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value
     assert abs(refit.values[0][0] - truth.value) > 0.15 * truth.value  # measured 0.20 short
     assert abs(scanned.values[0][0] - truth.value) < 0.15 * truth.value  # measured 0.09 over
     assert own is not None and own.profile is not None
-    assert restarted_cost(train, scanned.effects) < restarted_cost(train, refit.effects)
+    (after, _), (before, _) = restarted_costs(train, [scanned.effects, refit.effects])
+    assert after < before
     assert np.isfinite(scanned.std[0][0]) and scanned.std[0][0] > 0
     for other in (candidates(("bulk_modulus",)), (cand, cand)):
         with pytest.raises(ValueError, match="scan refines one-parameter fits of sensor_delay, payload_mass"):
@@ -199,13 +263,14 @@ def test_a_payload_on_a_hold_is_scanned_on_a_grid_relative_to_its_fit() -> None:
     # on a hold a payload's load is taken up by start states fitted to each head: on development seed 532 (2.35 kg
     # hidden) the refit from start states restarted under the first fit stops well short; the scan over 0.9-1.7
     # times it, each value judged from start states refitted under it, lands within 15 %
-    from hyq_mj.diagnose.scan import SCANNED, restarted_cost, scan
+    from hyq_mj.diagnose.scan import SCANNED, restarted_costs, scan
 
     truth, train, cand, refit, _ = _refit_for_scan(532, "payload_mass", "hold")
     scanned, own = scan(train, refit)
     assert refit.values[0][0] < 0.85 * truth.value
     assert abs(scanned.values[0][0] - truth.value) < 0.15 * truth.value
-    assert own is not None and restarted_cost(train, scanned.effects) < restarted_cost(train, refit.effects)
+    (after, _), (before, _) = restarted_costs(train, [scanned.effects, refit.effects])
+    assert own is not None and after < before
     grid = SCANNED["payload_mass"].values(cand, float(refit.values[0][0]))
     np.testing.assert_allclose(grid[0] / refit.values[0][0], 0.9)
     np.testing.assert_allclose(grid[-1] / refit.values[0][0], 1.7)

@@ -92,7 +92,7 @@ def _head_residuals(obs: Observations, windows: Windows, x: np.ndarray, predicte
     (``Observations.weight``); plus the pressure priors where the pressures are unmeasured.
 
     ``x`` (R, 9) and ``predicted`` (R, head, C) belong to windows ``ids`` (R,) (default: every window in order);
-    ``offset`` (2,) is the model's encoder offset, rad (its readings are the state's angles plus it).
+    ``offset`` (K, 2) is each window's model's encoder offset, rad (its readings are the state's angles plus it).
     """
     k = np.arange(x.shape[0]) if ids is None else np.asarray(ids)
     idx = windows.starts[k][:, None] + np.arange(predicted.shape[1] + 1)[None, :]
@@ -100,7 +100,7 @@ def _head_residuals(obs: Observations, windows: Windows, x: np.ndarray, predicte
     at = np.minimum(idx, windows.total - 1)
     start = obs.from_state(x)
     if offset is not None:
-        start[:, 0:2] += offset
+        start[:, 0:2] += offset[k]
     e = np.concatenate([start[:, None, :], predicted], axis=1) - obs.values[at]
     r = (e / obs.sigma * obs.weight[at] * inside[..., None]).reshape(x.shape[0], -1)
     if prior is not None:
@@ -160,7 +160,7 @@ class _Problem:
 
 
 def fit(obs: Observations, windows: Windows, x0: np.ndarray, spool: np.ndarray, spool_velocity: np.ndarray,
-        make_engine: Callable[[int], Engine], *, schedule: Sequence[str] = SCHEDULE,
+        make_engine: Callable[[np.ndarray], Engine], *, schedule: Sequence[str] = SCHEDULE,
         prior: np.ndarray | None = None, fit_supply: bool = False, fixed: np.ndarray | None = None,
         progress: Callable[[int], None] | None = None) -> tuple[StartStates, Trajectory]:
     """Levenberg-Marquardt over the free start states of every window at once, and the prediction of every window
@@ -179,7 +179,8 @@ def fit(obs: Observations, windows: Windows, x0: np.ndarray, spool: np.ndarray, 
       windows: the windows; the fit uses each one's start sample and head.
       x0: (K, 9) initial guesses.
       spool, spool_velocity: (K, 2) spools at the starts.
-      make_engine: builds an engine of the given number of rows (the model replayed).
+      make_engine: builds an engine whose rows replay the windows ``ids`` (R,) it is given, in order (the model
+        replayed: one for all, or each window's own, so that one fit estimates the states of many models at once).
       schedule: the iterations, ``"J"`` or ``"B"`` each (the first must be ``"J"``).
       prior: (K, 4) load-balance guesses of unmeasured chamber pressures (a weak prior), or None.
       fit_supply: fit the supply pressure too where it is measured (else it starts at its smoothed measurement:
@@ -197,15 +198,15 @@ def fit(obs: Observations, windows: Windows, x0: np.ndarray, spool: np.ndarray, 
     nk, nf = len(windows), len(free)
     steps = STEPS[free]
     held = np.zeros((nk, nf), dtype=bool) if fixed is None else np.asarray(fixed, dtype=bool)[:, free]
-    small = make_engine(nk)
+    every = np.arange(nk)
+    small = make_engine(every)
     # the start sample is read through the model's encoders: under an offset the true angle is the reading less it
     # (held to the reading itself, a 0.036 rad offset on a hold made the true offset's held-out residual 17 times
-    # the nominal model's, where it should be the same)
-    offset = encoder_offset([s for row in small.rows[:1] for s in row.sensors])
+    # the nominal model's, where it should be the same); (K, 2), each window's model's own
+    offset = np.stack([encoder_offset(row.sensors) for row in small.rows])
     commands = windows.commands(obs.recording.u)
     head = commands[:, : windows.head]
     problem = _Problem(x=clip_states(small, x0), cost=np.full(nk, np.inf))
-    every = np.arange(nk)
 
     def jacobian_step(ids: np.ndarray, trial: np.ndarray, engine: Engine) -> None:
         n = len(ids)
@@ -220,7 +221,7 @@ def fit(obs: Observations, windows: Windows, x0: np.ndarray, spool: np.ndarray, 
         if progress is not None:
             progress(1)
 
-    big = make_engine(nk * (nf + 1)) if "J" in schedule else None
+    big = make_engine(np.tile(every, nf + 1)) if "J" in schedule else None
     trial = problem.x.copy()
     for kind in schedule:
         if kind == "J":
@@ -234,7 +235,7 @@ def fit(obs: Observations, windows: Windows, x0: np.ndarray, spool: np.ndarray, 
         trial = clip_states(small, problem.propose(every, free, steps, held))
     bad = np.flatnonzero(problem.cost > REFINE_ABOVE)
     if bad.size:
-        engine = make_engine(bad.size * (nf + 1))
+        engine = make_engine(np.tile(bad, nf + 1))
         for _ in range(REFINE):
             jacobian_step(bad, clip_states(small, problem.propose(bad, free, steps, held)), engine)
         trial[bad] = clip_states(small, problem.propose(bad, free, steps, held))
@@ -245,7 +246,7 @@ def fit(obs: Observations, windows: Windows, x0: np.ndarray, spool: np.ndarray, 
     if progress is not None:
         progress(1)
     if worse.any():
-        again = simulate(make_engine(int(worse.sum())), problem.x[worse], spool[worse], spool_velocity[worse],
+        again = simulate(make_engine(np.flatnonzero(worse)), problem.x[worse], spool[worse], spool_velocity[worse],
                          commands[worse])
         traj = replace_rows(traj, worse, again)
     states = StartStates(method="fit", x=problem.x, spool=spool, spool_velocity=spool_velocity,

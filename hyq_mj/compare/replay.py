@@ -209,8 +209,8 @@ def _replay(recording: Recording, *, window: float, head: float, start: str, sch
             x0[stuck[:, j], 2 + j] = 0.0
             fixed[:, j] = fixed[:, 2 + j] = stuck[:, j]
         prior = None if obs.has_pressures else pressures[s].reshape(-1, 4)
-        starts, traj = estimate.fit(obs, wins, x0, z[s], zd[s], engine_of, schedule=schedule, prior=prior,
-                                    fixed=fixed, progress=progress)
+        starts, traj = estimate.fit(obs, wins, x0, z[s], zd[s], lambda ids: engine_of(len(ids)), schedule=schedule,
+                                    prior=prior, fixed=fixed, progress=progress)
     else:
         starts = estimate.StartStates(method=start, x=x0, spool=z[s], spool_velocity=zd[s])
         traj = simulate(engine_of(len(wins)), starts.x, starts.spool, starts.spool_velocity, wins.commands(recording.u))

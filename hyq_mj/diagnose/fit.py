@@ -30,7 +30,7 @@ from scipy.optimize import least_squares
 
 from hyq_mj.compare import estimate
 from hyq_mj.compare.replay import Replay
-from hyq_mj.compare.simulate import make_engine, model_effects, simulate
+from hyq_mj.compare.simulate import model_effects, simulate
 from hyq_mj.compare.stuck import stuck_joints
 from hyq_mj.compare.windows import Windows
 from hyq_mj.diagnose.candidates import Candidate, applies, model
@@ -39,6 +39,7 @@ from hyq_mj.engine.effects.sensors import encoder_offset
 from hyq_mj.engine.engine import Engine
 
 if TYPE_CHECKING:
+    from hyq_mj.diagnose.lockstep import Lockstep
     from hyq_mj.diagnose.profile import Profile
 
 STEP = 0.05  # finite-difference step, in units of each parameter's typical scale
@@ -106,18 +107,7 @@ class Windowset:
     def channels(self, rows: Sequence[tuple[Effect, ...]], *, x: np.ndarray | None = None) -> np.ndarray:
         """(R, K, S, C) every simulated step's channels (head, evaluated part, tail) of every window under each of
         the R models ``rows``, from the start states ``x`` (R K, 9; default these windows' own, tiled)."""
-        k = len(self)
-        effects = [model_effects(r) for r in rows for _ in range(k)]
-        engine = Engine(self.replay.scene, len(effects), params=self.replay_params(), effects=effects)
-        x = np.tile(self.x, (len(rows), 1)) if x is None else np.array(x, dtype=float)
-        for m, r in enumerate(rows):
-            # the start angles are the measured ones less the offset they were estimated under: the true ones lie
-            # off by the difference
-            x[m * k : (m + 1) * k, 0:2] -= encoder_offset(r) - np.asarray(self.offset)
-        traj = simulate(engine, x, np.tile(self.spool, (len(rows), 1)), np.tile(self.spool_velocity, (len(rows), 1)),
-                        np.tile(self.commands, (len(rows), 1, 1)))
-        channels = self.replay.observations.from_trajectory(traj)
-        return channels.reshape(len(rows), k, *channels.shape[1:])
+        return rollout_many([(self, rows)], x=None if x is None else [x])[0]
 
     def predict(self, rows: Sequence[tuple[Effect, ...]]) -> np.ndarray:
         """(R, K, n, C) the channels predicted for every window under each of the R models ``rows``."""
@@ -130,10 +120,13 @@ class Windowset:
         far from the profile's model the linear step can overshoot, and the state fit keeps a step only where it
         helps). With ``common`` every row of a window takes the branch its first row took (the rows of a
         finite-difference Jacobian)."""
-        if self.profile is None:
-            return self.residuals(self.predict(rows))
-        channels = self.channels(rows)
+        return self.judge(self.channels(rows), common=common)
+
+    def judge(self, channels: np.ndarray, *, common: bool = False) -> np.ndarray:
+        """``judged`` of the channels (R, K, S, C) simulated already (``channels``, ``rollout_many``)."""
         plain = self.residuals(channels[:, :, self.evaluated])
+        if self.profile is None:
+            return plain
         corrected = self.profile.corrected(channels[:, :, : self.evaluated.start], plain)
         better = np.sum(corrected ** 2, axis=(2, 3)) < np.sum(plain ** 2, axis=(2, 3))  # (R, K)
         if common:
@@ -170,25 +163,80 @@ class Windowset:
         """These windows with their start states re-estimated under the model ``effects`` (multiple shooting's
         free initial states fitted to each window's head, ``compare.estimate.fit``, from the current ones): a start
         fitted under the nominal model absorbs part of a missing effect, so every model is judged from its own."""
+        return self.restarted_many([effects])[0]
+
+    def restarted_many(self, models: Sequence[Sequence[Effect]]) -> list["Windowset"]:
+        """``restarted`` under each of the M ``models``, all in one state fit: its batches hold every model's
+        windows (M K rows, each window with its model's effects), so M models cost one fit's Python and far fewer
+        engine builds. Each window's fit is its own, so the states equal M separate ``restarted`` calls'."""
+        models = [tuple(m) for m in models]
+        if not models:
+            return []
         base = self.replay
         obs = base.observations
-        effects = tuple(effects)
-        x0 = self.x.copy()
-        # the current angles were estimated under ``self.offset``: under ``effects`` they lie off by the difference
-        # (a stuck joint's angle is held, so it must start right)
-        x0[:, 0:2] -= encoder_offset(effects) - np.asarray(self.offset)
-        prior = None if obs.has_pressures else self.x[:, 4:8]
-        found = estimate.fit(obs, self.windows(), x0, self.spool, self.spool_velocity,
-                             lambda n: make_engine(base.scene, n, None, effects), prior=prior,
-                             fixed=self.held_states())
+        k, m = len(self), len(models)
+        offsets = [encoder_offset(e) for e in models]
+        x0 = np.tile(self.x, (m, 1))
+        for i, off in enumerate(offsets):
+            # the current angles were estimated under ``self.offset``: under a model they lie off by the difference
+            # (a stuck joint's angle is held, so it must start right)
+            x0[i * k : (i + 1) * k, 0:2] -= off - np.asarray(self.offset)
+        wins = self.windows()
+        tiled = Windows(starts=np.tile(wins.starts, m), head=wins.head, length=wins.length, total=wins.total)
+        prior = None if obs.has_pressures else np.tile(self.x[:, 4:8], (m, 1))
+        effects = [model_effects(e) for e in models]
+
+        def engine_of(ids: np.ndarray) -> Engine:
+            return Engine(base.scene, len(ids), params=None, effects=[effects[i // k] for i in ids])
+
+        found = estimate.fit(obs, tiled, x0, np.tile(self.spool, (m, 1)), np.tile(self.spool_velocity, (m, 1)),
+                             engine_of, prior=prior, fixed=np.tile(self.held_states(), (m, 1)))
         starts = found[0] if isinstance(found, tuple) else found  # (StartStates, Trajectory) in compare's newer API
-        return dataclasses.replace(self, x=starts.x, offset=tuple(float(v) for v in encoder_offset(effects)),
-                                   profile=None)
+        return [dataclasses.replace(self, x=starts.x[i * k : (i + 1) * k],
+                                    offset=tuple(float(v) for v in offsets[i]), profile=None) for i in range(m)]
 
     def residuals(self, predicted: np.ndarray) -> np.ndarray:
         """(..., K, n, C) noise-weighted residuals (measured minus predicted over sigma), 0 where unobserved."""
         r = (self.observed - predicted) / self.sigma
         return np.where(np.isfinite(r), r, 0.0)
+
+
+def rollout_many(requests: Sequence[tuple[Windowset, Sequence[tuple[Effect, ...]]]], *,
+                 x: Sequence[np.ndarray] | None = None) -> list[np.ndarray]:
+    """``Windowset.channels`` of several window sets of one replay, every row of every request one engine batch.
+
+    Args:
+      requests: (windows, rows) pairs: K_i windows, each under the R_i models ``rows``.
+      x: per request, the start states (R_i K_i, 9); default each window set's own, tiled.
+
+    Returns:
+      per request, (R_i, K_i, S, C) every simulated step's channels.
+    """
+    if not requests:
+        return []
+    first = requests[0][0]
+    if any(w.replay is not first.replay or w.commands.shape[1:] != first.commands.shape[1:] for w, _ in requests):
+        raise ValueError("rollout_many runs window sets of one replay and one window length together")
+    effects, xs, spools, speeds, commands, shapes = [], [], [], [], [], []
+    for i, (w, rows) in enumerate(requests):
+        k, rows = len(w), [tuple(r) for r in rows]
+        start = np.tile(w.x, (len(rows), 1)) if x is None else np.array(x[i], dtype=float)
+        for m, r in enumerate(rows):
+            # the start angles are the measured ones less the offset they were estimated under: the true ones lie
+            # off by the difference
+            start[m * k : (m + 1) * k, 0:2] -= encoder_offset(r) - np.asarray(w.offset)
+        effects += [model_effects(r) for r in rows for _ in range(k)]
+        xs.append(start)
+        spools.append(np.tile(w.spool, (len(rows), 1)))
+        speeds.append(np.tile(w.spool_velocity, (len(rows), 1)))
+        commands.append(np.tile(w.commands, (len(rows), 1, 1)))
+        shapes.append((len(rows), k))
+    engine = Engine(first.replay.scene, len(effects), params=first.replay_params(), effects=effects)
+    traj = simulate(engine, np.concatenate(xs), np.concatenate(spools), np.concatenate(speeds),
+                    np.concatenate(commands))
+    channels = first.replay.observations.from_trajectory(traj)
+    ends = np.cumsum([r * k for r, k in shapes])[:-1]
+    return [c.reshape(r, k, *c.shape[1:]) for c, (r, k) in zip(np.split(channels, ends), shapes)]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -203,7 +251,7 @@ class Fit:
       cost: the mean squared noise-weighted residual on the training windows, at the start (the null value unless
         ``start``) and after.
       evaluations: batched rollouts run.
-      elapsed_s: wall time, s.
+      elapsed_s: wall time, s (run side by side, ``diagnose.lockstep``, it includes the waits for the other fits).
       status: ``least_squares``'s message.
     """
 
@@ -298,7 +346,7 @@ def _trials(v: np.ndarray, steps: np.ndarray, upper: np.ndarray) -> tuple[np.nda
 
 def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.ndarray] | None = None,
         fixed: Sequence[tuple[Candidate, np.ndarray]] = (), max_evaluations: int = MAX_EVALUATIONS,
-        x_scale: float | None = None) -> Fit:
+        x_scale: float | None = None, lockstep: "Lockstep | None" = None) -> Fit:
     """Fit the candidates ``cands`` together on ``windows`` (see the module's docstring).
 
     Args:
@@ -309,6 +357,7 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
       max_evaluations: the most batched rollouts.
       x_scale: the trust region's scale in typical magnitudes (default 1 from the null value, 0.2 from a given
         ``start``: a refit moves little).
+      lockstep: run every rollout through it (``Lockstep.judged``: one batch with the other fits it runs).
     """
     t0 = time.perf_counter()
     cands = tuple(cands)
@@ -337,7 +386,9 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
         h, trials = _trials(v, steps, upper)
         count[0] += 1
         try:
-            res = windows.judged([effects_of(t) for t in trials], common=True).reshape(len(trials), -1)
+            rows = [effects_of(t) for t in trials]
+            res = (windows.judged(rows, common=True) if lockstep is None
+                   else lockstep.judged(windows, rows, common=True)).reshape(len(trials), -1)
         except (ValueError, RuntimeError, ArithmeticError):
             size = windows.observed[..., 0].size * windows.observed.shape[-1]
             level = PENALTY * (np.sqrt(np.mean(first[0] ** 2)) if first else 1e3)

@@ -12,11 +12,15 @@
 4. Forward selection: a second screen with the best effect in every row, the best ``pair_top`` partners fitted
    with it; a pair is kept by ``select.accept_pair``.
 5. ``select.verdict``.
+
+The fits of each stage run side by side (``diagnose.lockstep``: their rollouts are one engine batch) and every
+stage's start-state fits are one (``Windowset.restarted_many``); either gives each fit what it would get alone.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from typing import Callable, Sequence
 
@@ -24,7 +28,9 @@ import numpy as np
 
 from hyq_mj.compare.replay import Replay, replay
 from hyq_mj.diagnose.candidates import PRESSURE_ONLY, Candidate, applies, candidates
+from hyq_mj.diagnose.candidates import model as model_of
 from hyq_mj.diagnose.fit import STEP, Fit, Windowset, fit, window_cost
+from hyq_mj.diagnose.lockstep import Lockstep
 from hyq_mj.diagnose.scan import scan, scans
 from hyq_mj.diagnose.select import (Score, Thresholds, accept_pair, first_finding, ranked, score, significant,
                                    verdict)
@@ -52,6 +58,9 @@ class Options:
         fit of a scanned candidate ranked lower: ``to_refine``).
       refit_evaluations: least-squares evaluations of such a refit.
       thresholds: the verdict's thresholds.
+      batched: each stage's fits side by side in one engine batch (``diagnose.lockstep``) and its start-state
+        fits one state fit (``Windowset.restarted_many``); False runs each alone, one after another, the plain
+        reference that gives the same diagnosis (``scripts/bench_diagnose.py --serial`` times the two).
     """
 
     names: tuple[str, ...] | None = None
@@ -63,6 +72,7 @@ class Options:
     refine_top: int = 3
     refit_evaluations: int = 6
     thresholds: Thresholds = Thresholds()
+    batched: bool = True
 
 
 @dataclasses.dataclass(frozen=True)
@@ -224,26 +234,35 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     screened = screen(train.subset(_spread(np.arange(len(train)), MAX_SCREEN)), cands)
     gains = screened.gains
     order = np.argsort(-gains, kind="stable")
-    fits: list[Fit] = []
-    for i in order[: options.fit_top]:
-        say(f"fitting {cands[i].label}")
-        fits.append(fit(train, [cands[i]], start=[screened.starts[i]], max_evaluations=options.evaluations,
-                        x_scale=1.0))
+    top = order[: options.fit_top]
+    side_by_side = Lockstep(gather=options.batched).run
+    together = " side by side" if options.batched else ", one after another"
+    say(f"fitting {', '.join(cands[i].label for i in top)}{together}")
+    fits = side_by_side([functools.partial(_first_fit, train, cands[i], screened.starts[i], options) for i in top])
     first_pass = ranked(score(held.profiled(()), fits))
-    refined: list[Score] = []
-    held0 = held.restarted(())  # the nominal model judged from start states estimated as often as the others'
-    starts: dict[str, Windowset] = {}
-    for s in to_refine(first_pass, options.refine_top):
-        say(f"refitting {s.fit.label} from its own start states")
-        again, own_train = _refit(train, s.fit.candidates, s.fit.values, s.fit.effects, options)
+    todo = to_refine(first_pass, options.refine_top)
+    if todo:
+        say(f"restarting the training windows under {len(todo)} fit{'s' if len(todo) > 1 else ''}")
+    restart = functools.partial(_restarted, batched=options.batched)
+    owns = [own.profiled(s.fit.effects) for s, own in zip(todo, restart(train, [s.fit.effects for s in todo]))]
+    if todo:
+        say(f"refitting {', '.join(s.fit.label for s in todo)} from their own start states{together}")
+    agains = side_by_side([functools.partial(_refit, own, s.fit.candidates, s.fit.values, options)
+                           for s, own in zip(todo, owns)])
+    refits: list[tuple[Fit, Windowset]] = []
+    for again, own_train in zip(agains, owns):
         if scans(again):
             say(f"scanning {again.label} from start states refitted under each value")
-            scanned, own = scan(train, again)
-            if own is not None:
-                again, own_train = scanned, own
-        own_held = held.restarted(again.effects)
-        refined.append(score(held0, [again], restarted=[own_held])[0])
-        starts[again.label] = own_train
+            scanned, scanned_train = scan(train, again, batched=options.batched)
+            if scanned_train is not None:
+                again, own_train = scanned, scanned_train
+        refits.append((again, own_train))
+    say("restarting the held-out windows under the refits")
+    # the nominal model is judged from start states estimated as often as the others'
+    held0, *own_held = restart(held, [()] + [again.effects for again, _ in refits])
+    refined = score(held0, [again for again, _ in refits], restarted=own_held)
+    starts: dict[str, Windowset] = {again.label: own_train for again, own_train in refits}
+    held_of: dict[str, Windowset] = {again.label: h for (again, _), h in zip(refits, own_held)}
     scores = ranked(refined) + [s for s in first_pass if s.fit.label not in {r.fit.label for r in refined}]
     by_label = {s.fit.label: s for s in scores}
     tried = tuple(Tried(cands[i], float(gains[i]), by_label.get(cands[i].label)) for i in order)
@@ -257,18 +276,23 @@ def diagnose(recording: Recording, *, options: Options = Options(),
         say(f"screening second effects beside {first.label}")
         second = screen(own.subset(_spread(np.arange(len(own)), MAX_SCREEN)), others,
                         given=[(first.candidates[0], first.values[0])])
-        for i in np.argsort(-second.gains, kind="stable")[: options.pair_top]:
-            partner = others[i]
-            say(f"fitting {first.label} + {partner.label}")
-            pair, _ = _refit(own, (first.candidates[0], partner), (first.values[0], second.starts[i]), None, options)
-            judged = score(held0, [pair], restarted=[held.restarted(pair.effects)])[0]
-            pairs.append(judged)
+        chosen = np.argsort(-second.gains, kind="stable")[: options.pair_top]
+        partners = [others[i] for i in chosen]
+        begin = [(first.values[0], second.starts[i]) for i in chosen]
+        effects = [model_of(zip((first.candidates[0], p), v)) for p, v in zip(partners, begin)]
+        restarted = [w.profiled(e) for w, e in zip(restart(own, effects), effects)]
+        say(f"fitting {', '.join(f'{first.label} + {p.label}' for p in partners)}{together}")
+        fitted = side_by_side([functools.partial(_refit, w, (first.candidates[0], p), v, options)
+                               for w, p, v in zip(restarted, partners, begin)])
+        own_pairs = restart(held, [pair.effects for pair in fitted])
+        pairs = score(held0, fitted, restarted=own_pairs) if fitted else []
+        held_of.update({pair.label: h for pair, h in zip(fitted, own_pairs)})
         best_pair = ranked(pairs)[0] if pairs else None
         if best_pair is not None and accept_pair(final, best_pair, options.thresholds):
             final = best_pair
     answer = verdict(best, final, options.thresholds)
     model = final.fit.effects if final is not None else ()
-    own = held.restarted(model) if model else held
+    own = (held_of[final.fit.label] if final.fit.label in held_of else held.restarted(model)) if model else held
     predicted = np.concatenate([held0.predict([()]), own.predict([model])])
     return Diagnosis(recording=recording, replay=base, train=train, held=held, tried=tried, ranking=tuple(scores),
                      selected=final, verdict=answer, predicted=predicted, elapsed_s=time.perf_counter() - t0,
@@ -283,16 +307,22 @@ def to_refine(first_pass: Sequence[Score], top: int) -> list[Score]:
     return list(first_pass[:top]) + [s for s in first_pass[top:] if scans(s.fit) and s.score > 0]
 
 
-def _refit(train: Windowset, cands: Sequence[Candidate], values: Sequence[np.ndarray], effects, options: Options
-           ) -> tuple[Fit, Windowset]:
-    """Alternate the start states and the parameters: restart ``train`` under the model (``effects``, or that of
-    ``values`` when None), refit from ``values``; returns the fit and the restarted windows."""
-    from hyq_mj.diagnose.candidates import model
+def _restarted(windows: Windowset, models: Sequence[Sequence], *, batched: bool) -> list[Windowset]:
+    """``windows.restarted_many(models)``, or (not ``batched``) one state fit per model."""
+    return windows.restarted_many(models) if batched else [windows.restarted(m) for m in models]
 
-    effects = model(zip(cands, values)) if effects is None else effects
-    own = train.restarted(effects).profiled(effects)
-    again = fit(own, cands, start=values, max_evaluations=options.refit_evaluations)
-    return again, own
+
+def _first_fit(train: Windowset, c: Candidate, start: np.ndarray, options: Options, lockstep: Lockstep) -> Fit:
+    """A first fit of ``c`` on ``train`` from its screen's best trial ``start``."""
+    return fit(train, [c], start=[start], max_evaluations=options.evaluations, x_scale=1.0, lockstep=lockstep)
+
+
+def _refit(own: Windowset, cands: Sequence[Candidate], values: Sequence[np.ndarray], options: Options,
+           lockstep: Lockstep | None = None) -> Fit:
+    """One alternation of the start states and the parameters: ``own`` are the training windows restarted under
+    the model of ``values`` and profiled under it (``Windowset.restarted_many``, ``Windowset.profiled``); the
+    parameters are refitted from ``values``."""
+    return fit(own, cands, start=values, max_evaluations=options.refit_evaluations, lockstep=lockstep)
 
 
 def identifiable(diagnosis: Diagnosis) -> dict[str, str]:

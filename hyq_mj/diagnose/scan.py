@@ -60,17 +60,34 @@ and the grid ``scan`` refines their fits on.
   grid is 0.9 to 1.7 times the fitted mass; on the motions the payload fits were 0-8 % off."""
 
 
-def restarted_cost(windows: Windowset, effects: Sequence[Effect]) -> tuple[float, Windowset | None]:
-    """The training cost (``window_cost``, summed) of the model ``effects`` on ``windows`` from start states refitted
-    under it (no first-order profile), and those windows; infinite (and None) where the engine refuses the model or
-    the cost is not finite."""
-    try:
-        own = windows.restarted(effects)
-        r = own.residuals(own.predict([tuple(effects)]))[0]
-    except (ValueError, RuntimeError, ArithmeticError):
-        return float("inf"), None
-    cost = float(np.sum(window_cost(np.sum(r * r, axis=(1, 2)), own.counts)))
-    return (cost, own) if np.isfinite(cost) else (float("inf"), None)
+def restarted_costs(windows: Windowset, models: Sequence[Sequence[Effect]], *, batched: bool = True
+                    ) -> list[tuple[float, Windowset | None]]:
+    """Per model of ``models``, the training cost (``window_cost``, summed) on ``windows`` from start states
+    refitted under it (no first-order profile), and those windows: one state fit for all
+    (``Windowset.restarted_many``; one each unless ``batched``). Infinite (and None) where the engine refuses the
+    model or the cost is not finite; where it refuses one, the others are fitted one by one."""
+    owns: list[Windowset | None] | None = None
+    if batched:
+        try:
+            owns = list(windows.restarted_many(models))
+        except (ValueError, RuntimeError, ArithmeticError):
+            owns = None
+    if owns is None:
+        owns = []
+        for m in models:
+            try:
+                owns.append(windows.restarted(m))
+            except (ValueError, RuntimeError, ArithmeticError):
+                owns.append(None)
+    out: list[tuple[float, Windowset | None]] = []
+    for m, own in zip(models, owns):
+        try:
+            r = own.residuals(own.predict([tuple(m)]))[0] if own is not None else None
+        except (ValueError, RuntimeError, ArithmeticError):
+            r = None
+        cost = float(np.sum(window_cost(np.sum(r * r, axis=(1, 2)), own.counts))) if r is not None else np.inf
+        out.append((cost, own) if np.isfinite(cost) else (float("inf"), None))
+    return out
 
 
 def scans(fitted: Fit) -> bool:
@@ -78,19 +95,20 @@ def scans(fitted: Fit) -> bool:
     return len(fitted.candidates) == 1 and fitted.candidates[0].name in SCANNED and len(fitted.candidates[0].keys) == 1
 
 
-def scan(windows: Windowset, fitted: Fit) -> tuple[Fit, Windowset | None]:
+def scan(windows: Windowset, fitted: Fit, *, batched: bool = True) -> tuple[Fit, Windowset | None]:
     """``fitted`` (one candidate of ``SCANNED``, one parameter) refined on the training ``windows``: its value moved
     over the candidate's ``Grid`` inside the bounds, each judged from start states refitted under it, then the
     vertex of the parabola through the best and its neighbours (a least at an end of the grid is kept as it is).
     Returns the ``Fit`` at the least of these (``fit_at``: its std from the Jacobian there) and the windows restarted
-    under it and profiled; ``(fitted, None)`` where the fitted value stays the least or no cost is finite."""
+    under it and profiled; ``(fitted, None)`` where the fitted value stays the least or no cost is finite. The grid's
+    start states are one state fit (``restarted_costs``) unless not ``batched``."""
     if not scans(fitted):
         raise ValueError(f"scan refines one-parameter fits of {', '.join(SCANNED)}, got {fitted.label}")
     (c,) = fitted.candidates
     t0 = time.perf_counter()
     v = float(fitted.values[0][0])
     grid = SCANNED[c.name].values(c, v)
-    judged = [restarted_cost(windows, model([(c, np.array([g]))])) for g in grid]
+    judged = restarted_costs(windows, [model([(c, np.array([g]))]) for g in grid], batched=batched)
     i = int(np.argmin([cost for cost, _ in judged]))
     if 0 < i < len(grid) - 1 and all(np.isfinite(cost) for cost, _ in judged[i - 1 : i + 2]):
         (a, b, d), (fa, fb, fd) = grid[i - 1 : i + 2], [cost for cost, _ in judged[i - 1 : i + 2]]
@@ -99,7 +117,7 @@ def scan(windows: Windowset, fitted: Fit) -> tuple[Fit, Windowset | None]:
             vertex = float(np.clip(b - 0.5 * ((b - a) ** 2 * (fb - fd) - (b - d) ** 2 * (fb - fa)) / den, a, d))
             if abs(vertex - b) > 0.05 * min(b - a, d - b):  # not a value already judged
                 grid.append(vertex)
-                judged.append(restarted_cost(windows, model([(c, np.array([vertex]))])))
+                judged += restarted_costs(windows, [model([(c, np.array([vertex]))])])
     k = int(np.argmin([cost for cost, _ in judged]))
     (cost, own), best = judged[k], grid[k]
     if not np.isfinite(cost) or own is None or best == v:
