@@ -165,22 +165,22 @@ class Windowset:
         fitted under the nominal model absorbs part of a missing effect, so every model is judged from its own."""
         return self.restarted_many([effects])[0]
 
-    def restarted_many(self, models: Sequence[Sequence[Effect]]) -> list["Windowset"]:
+    def restarted_many(self, models: Sequence[Sequence[Effect]], *, batched: bool = True) -> list["Windowset"]:
         """``restarted`` under each of the M ``models``, all in one state fit: its batches hold every model's
         windows (M K rows, each window with its model's effects), so M models cost one fit's Python and far fewer
-        engine builds. Each window's fit is its own, so the states equal M separate ``restarted`` calls'."""
+        engine builds. Each window's fit is its own, so the states equal M separate ``restarted`` calls'; with
+        ``batched`` False they are those calls, one state fit per model (the plain reference)."""
         models = [tuple(m) for m in models]
         if not models:
             return []
+        if not batched and len(models) > 1:
+            return [self.restarted_many([m])[0] for m in models]
         base = self.replay
         obs = base.observations
         k, m = len(self), len(models)
         offsets = [encoder_offset(e) for e in models]
-        x0 = np.tile(self.x, (m, 1))
-        for i, off in enumerate(offsets):
-            # the current angles were estimated under ``self.offset``: under a model they lie off by the difference
-            # (a stuck joint's angle is held, so it must start right)
-            x0[i * k : (i + 1) * k, 0:2] -= off - np.asarray(self.offset)
+        # a stuck joint's angle is held, so it must start right under each model's offset
+        x0 = _under_offsets(np.tile(self.x, (m, 1)), k, models, self.offset)
         wins = self.windows()
         tiled = Windows(starts=np.tile(wins.starts, m), head=wins.head, length=wins.length, total=wins.total)
         prior = None if obs.has_pressures else np.tile(self.x[:, 4:8], (m, 1))
@@ -199,6 +199,15 @@ class Windowset:
         """(..., K, n, C) noise-weighted residuals (measured minus predicted over sigma), 0 where unobserved."""
         r = (self.observed - predicted) / self.sigma
         return np.where(np.isfinite(r), r, 0.0)
+
+
+def _under_offsets(x: np.ndarray, k: int, models: Sequence[Sequence[Effect]], offset: Sequence[float]) -> np.ndarray:
+    """``x`` (M K, 9), start states of K windows under each of the M ``models`` in turn, with their angles moved
+    (in place) to each model's encoder offset: they were estimated under ``offset`` (the measured angles less it),
+    and under a model with another offset the true angles lie off by the difference, rad."""
+    for m, effects in enumerate(models):
+        x[m * k : (m + 1) * k, 0:2] -= encoder_offset(effects) - np.asarray(offset)
+    return x
 
 
 def rollout_many(requests: Sequence[tuple[Windowset, Sequence[tuple[Effect, ...]]]], *,
@@ -220,11 +229,8 @@ def rollout_many(requests: Sequence[tuple[Windowset, Sequence[tuple[Effect, ...]
     effects, xs, spools, speeds, commands, shapes = [], [], [], [], [], []
     for i, (w, rows) in enumerate(requests):
         k, rows = len(w), [tuple(r) for r in rows]
-        start = np.tile(w.x, (len(rows), 1)) if x is None else np.array(x[i], dtype=float)
-        for m, r in enumerate(rows):
-            # the start angles are the measured ones less the offset they were estimated under: the true ones lie
-            # off by the difference
-            start[m * k : (m + 1) * k, 0:2] -= encoder_offset(r) - np.asarray(w.offset)
+        start = _under_offsets(np.tile(w.x, (len(rows), 1)) if x is None else np.array(x[i], dtype=float), k, rows,
+                               w.offset)
         effects += [model_effects(r) for r in rows for _ in range(k)]
         xs.append(start)
         spools.append(np.tile(w.spool, (len(rows), 1)))

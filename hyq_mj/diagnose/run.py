@@ -243,8 +243,8 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     todo = to_refine(first_pass, options.refine_top)
     if todo:
         say(f"restarting the training windows under {len(todo)} fit{'s' if len(todo) > 1 else ''}")
-    restart = functools.partial(_restarted, batched=options.batched)
-    owns = [own.profiled(s.fit.effects) for s, own in zip(todo, restart(train, [s.fit.effects for s in todo]))]
+    owns = [own.profiled(s.fit.effects)
+            for s, own in zip(todo, train.restarted_many([s.fit.effects for s in todo], batched=options.batched))]
     if todo:
         say(f"refitting {', '.join(s.fit.label for s in todo)} from their own start states{together}")
     agains = side_by_side([functools.partial(_refit, own, s.fit.candidates, s.fit.values, options)
@@ -259,7 +259,7 @@ def diagnose(recording: Recording, *, options: Options = Options(),
         refits.append((again, own_train))
     say("restarting the held-out windows under the refits")
     # the nominal model is judged from start states estimated as often as the others'
-    held0, *own_held = restart(held, [()] + [again.effects for again, _ in refits])
+    held0, *own_held = held.restarted_many([()] + [again.effects for again, _ in refits], batched=options.batched)
     refined = score(held0, [again for again, _ in refits], restarted=own_held)
     starts: dict[str, Windowset] = {again.label: own_train for again, own_train in refits}
     held_of: dict[str, Windowset] = {again.label: h for (again, _), h in zip(refits, own_held)}
@@ -280,11 +280,11 @@ def diagnose(recording: Recording, *, options: Options = Options(),
         partners = [others[i] for i in chosen]
         begin = [(first.values[0], second.starts[i]) for i in chosen]
         effects = [model_of(zip((first.candidates[0], p), v)) for p, v in zip(partners, begin)]
-        restarted = [w.profiled(e) for w, e in zip(restart(own, effects), effects)]
+        restarted = [w.profiled(e) for w, e in zip(own.restarted_many(effects, batched=options.batched), effects)]
         say(f"fitting {', '.join(f'{first.label} + {p.label}' for p in partners)}{together}")
         fitted = side_by_side([functools.partial(_refit, w, (first.candidates[0], p), v, options)
                                for w, p, v in zip(restarted, partners, begin)])
-        own_pairs = restart(held, [pair.effects for pair in fitted])
+        own_pairs = held.restarted_many([pair.effects for pair in fitted], batched=options.batched)
         pairs = score(held0, fitted, restarted=own_pairs) if fitted else []
         held_of.update({pair.label: h for pair, h in zip(fitted, own_pairs)})
         best_pair = ranked(pairs)[0] if pairs else None
@@ -305,11 +305,6 @@ def to_refine(first_pass: Sequence[Score], top: int) -> list[Score]:
     those most: on development holds with a payload (seeds 346, 512, 520) the payload ranked fourth or fifth behind
     a knee friction, and refitted and scanned it wins (1.6, 0.3 and 1.2 % off)."""
     return list(first_pass[:top]) + [s for s in first_pass[top:] if scans(s.fit) and s.score > 0]
-
-
-def _restarted(windows: Windowset, models: Sequence[Sequence], *, batched: bool) -> list[Windowset]:
-    """``windows.restarted_many(models)``, or (not ``batched``) one state fit per model."""
-    return windows.restarted_many(models) if batched else [windows.restarted(m) for m in models]
 
 
 def _first_fit(train: Windowset, c: Candidate, start: np.ndarray, options: Options, lockstep: Lockstep) -> Fit:

@@ -66,13 +66,9 @@ def restarted_costs(windows: Windowset, models: Sequence[Sequence[Effect]], *, b
     refitted under it (no first-order profile), and those windows: one state fit for all
     (``Windowset.restarted_many``; one each unless ``batched``). Infinite (and None) where the engine refuses the
     model or the cost is not finite; where it refuses one, the others are fitted one by one."""
-    owns: list[Windowset | None] | None = None
-    if batched:
-        try:
-            owns = list(windows.restarted_many(models))
-        except (ValueError, RuntimeError, ArithmeticError):
-            owns = None
-    if owns is None:
+    try:
+        owns: list[Windowset | None] = list(windows.restarted_many(models, batched=batched))
+    except (ValueError, RuntimeError, ArithmeticError):
         owns = []
         for m in models:
             try:
