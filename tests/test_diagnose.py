@@ -42,6 +42,17 @@ def test_candidates_are_the_issue_names_per_place() -> None:
     assert record.coulomb == (0.0, 100.0) and record.static == (0.0, 100.0)  # one dry level
 
 
+def test_unusable_options_are_refused_by_name() -> None:
+    for bad, name in ((dict(fit_top=0), "fit_top"), (dict(pair_top=-2), "pair_top"),
+                      (dict(refine_top=-1), "refine_top"), (dict(max_held=2.5), "max_held"),
+                      (dict(evaluations=True), "evaluations")):
+        with pytest.raises(ValueError, match=f"Options.{name} must be a whole number"):
+            Options(**bad)
+    with pytest.raises(ValueError, match="unknown candidate 'leak'"):
+        Options(names=("friction", "leak"))
+    assert Options(pair_top=0, refine_top=0).pair_top == 0
+
+
 def test_hidden_knee_leak_is_found_with_its_conductance(leak) -> None:
     assert leak.verdict == "found"
     first = leak.selected.fit.candidates[0]
@@ -110,6 +121,30 @@ def test_start_states_of_many_models_fitted_at_once_equal_each_fitted_alone() ->
         np.testing.assert_array_equal(fast.x, plain.x)
         assert fast.offset == plain.offset and fast.profile is None
     assert many[1].offset == (0.02, 0.0) and not np.allclose(many[0].x, many[2].x)
+
+
+def test_a_state_fits_own_prediction_equals_a_fresh_rollout_from_its_states() -> None:
+    # restarted_many keeps the state fit's prediction under each model, and rollout_many takes it for that model's
+    # rows instead of simulating them again: it must be what a fresh rollout from the states gives, to the bit
+    from hyq_mj.diagnose.fit import rollout_many
+
+    offset = (fx.EncoderOffset(offset=(0.02, 0.0)),)
+    leak = (fx.ExternalLeakage(conductance=((0.0, 0.0), (LEAK, 0.0))),)
+    rec = synthesise(Synthesis(excitation="steps", duration=2.0, effects=offset + leak, seed=6, fine=False,
+                               controller="p"))
+    base = replay(rec)
+    held = Windowset.of(base, np.arange(len(base.windows)))
+    models = [(), offset, leak]
+    for m, own in zip(models, held.restarted_many(models)):
+        assert own.simulated is not None and own.simulated[0] == m
+        bare = dataclasses.replace(own, simulated=None)
+        rows = [m, offset + leak, m]  # cached, simulated, cached
+        np.testing.assert_array_equal(own.channels(rows), bare.channels(rows))
+        np.testing.assert_array_equal(own.subset([1, 0]).predict([m]), bare.subset([1, 0]).predict([m]))
+        # with start states of its own a row is simulated, whatever its model
+        x = np.tile(own.x, (1, 1)) + 1e-3
+        np.testing.assert_array_equal(rollout_many([(own, [m])], x=[x])[0], rollout_many([(bare, [m])], x=[x])[0])
+    assert rollout_many([(own, [])])[0].shape == (0, len(own)) + own.simulated[1].shape[1:]
 
 
 def test_fits_run_side_by_side_equal_fits_run_one_after_another() -> None:

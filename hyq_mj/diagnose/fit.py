@@ -60,6 +60,10 @@ class Windowset:
       evaluated: slice of the simulated steps that the evaluated samples are.
       offset: the encoder offset (rad) of the model the start states were estimated under (their angles are the
         measured ones minus it).
+      profile: the first-order profile of the start states that ``judged`` applies, or None.
+      simulated: ``(model, channels)``: the channels (K, S, C) that the state fit which found these start states
+        predicted from them under ``model`` (``restarted_many``), or None. A rollout of that model from these
+        states is those channels (the same engine rows), so ``rollout_many`` takes them instead of simulating again.
     """
 
     replay: Replay
@@ -73,6 +77,8 @@ class Windowset:
     evaluated: slice
     offset: tuple[float, float] = (0.0, 0.0)
     profile: "Profile | None" = None
+    simulated: tuple[tuple[Effect, ...], np.ndarray] | None = dataclasses.field(default=None, compare=False,
+                                                                                repr=False)
 
     @classmethod
     def of(cls, replay: Replay, index: Sequence[int]) -> "Windowset":
@@ -102,7 +108,9 @@ class Windowset:
         return dataclasses.replace(self, index=self.index[rows], observed=self.observed[rows], x=self.x[rows],
                                    spool=self.spool[rows], spool_velocity=self.spool_velocity[rows],
                                    commands=self.commands[rows],
-                                   profile=None if self.profile is None else self.profile.subset(rows))
+                                   profile=None if self.profile is None else self.profile.subset(rows),
+                                   simulated=None if self.simulated is None else (self.simulated[0],
+                                                                                  self.simulated[1][rows]))
 
     def channels(self, rows: Sequence[tuple[Effect, ...]], *, x: np.ndarray | None = None) -> np.ndarray:
         """(R, K, S, C) every simulated step's channels (head, evaluated part, tail) of every window under each of
@@ -182,7 +190,8 @@ class Windowset:
         # a stuck joint's angle is held, so it must start right under each model's offset
         x0 = _under_offsets(np.tile(self.x, (m, 1)), k, models, self.offset)
         wins = self.windows()
-        tiled = Windows(starts=np.tile(wins.starts, m), head=wins.head, length=wins.length, total=wins.total)
+        tiled = Windows(starts=np.tile(wins.starts, m), head=wins.head, length=wins.length, total=wins.total,
+                        tail=self.replay.windows.tail)  # its prediction then covers every step a rollout does
         prior = None if obs.has_pressures else np.tile(self.x[:, 4:8], (m, 1))
         effects = [model_effects(e) for e in models]
 
@@ -191,9 +200,11 @@ class Windowset:
 
         found = estimate.fit(obs, tiled, x0, np.tile(self.spool, (m, 1)), np.tile(self.spool_velocity, (m, 1)),
                              engine_of, prior=prior, fixed=np.tile(self.held_states(), (m, 1)))
-        starts = found[0] if isinstance(found, tuple) else found  # (StartStates, Trajectory) in compare's newer API
+        starts, traj = found
+        channels = obs.from_trajectory(traj)  # (M K, S, C): the fit's own prediction from the states it found
         return [dataclasses.replace(self, x=starts.x[i * k : (i + 1) * k],
-                                    offset=tuple(float(v) for v in offsets[i]), profile=None) for i in range(m)]
+                                    offset=tuple(float(v) for v in offsets[i]), profile=None,
+                                    simulated=(models[i], channels[i * k : (i + 1) * k])) for i in range(m)]
 
     def residuals(self, predicted: np.ndarray) -> np.ndarray:
         """(..., K, n, C) noise-weighted residuals (measured minus predicted over sigma), 0 where unobserved."""
@@ -220,29 +231,50 @@ def rollout_many(requests: Sequence[tuple[Windowset, Sequence[tuple[Effect, ...]
 
     Returns:
       per request, (R_i, K_i, S, C) every simulated step's channels.
+
+    A row under the model that a window set's start states were fitted under (``Windowset.simulated``), from those
+    states, is that fit's own prediction and is not simulated again.
     """
     if not requests:
         return []
     first = requests[0][0]
     if any(w.replay is not first.replay or w.commands.shape[1:] != first.commands.shape[1:] for w, _ in requests):
         raise ValueError("rollout_many runs window sets of one replay and one window length together")
-    effects, xs, spools, speeds, commands, shapes = [], [], [], [], [], []
+    effects, xs, spools, speeds, commands = [], [], [], [], []
+    plans = []  # per request: (rows, K, the rows already simulated)
     for i, (w, rows) in enumerate(requests):
         k, rows = len(w), [tuple(r) for r in rows]
-        start = _under_offsets(np.tile(w.x, (len(rows), 1)) if x is None else np.array(x[i], dtype=float), k, rows,
-                               w.offset)
-        effects += [model_effects(r) for r in rows for _ in range(k)]
+        known = [x is None and w.simulated is not None and r == w.simulated[0] for r in rows]
+        plans.append((rows, k, known))
+        todo = [r for r, kn in zip(rows, known) if not kn]
+        if not todo:
+            continue
+        start = np.tile(w.x, (len(rows), 1)) if x is None else np.array(x[i], dtype=float)
+        keep = np.repeat(~np.asarray(known), k)
+        start = _under_offsets(start[keep], k, todo, w.offset)
+        effects += [model_effects(r) for r in todo for _ in range(k)]
         xs.append(start)
-        spools.append(np.tile(w.spool, (len(rows), 1)))
-        speeds.append(np.tile(w.spool_velocity, (len(rows), 1)))
-        commands.append(np.tile(w.commands, (len(rows), 1, 1)))
-        shapes.append((len(rows), k))
-    engine = Engine(first.replay.scene, len(effects), params=first.replay_params(), effects=effects)
-    traj = simulate(engine, np.concatenate(xs), np.concatenate(spools), np.concatenate(speeds),
-                    np.concatenate(commands))
-    channels = first.replay.observations.from_trajectory(traj)
-    ends = np.cumsum([r * k for r, k in shapes])[:-1]
-    return [c.reshape(r, k, *c.shape[1:]) for c, (r, k) in zip(np.split(channels, ends), shapes)]
+        spools.append(np.tile(w.spool, (len(todo), 1)))
+        speeds.append(np.tile(w.spool_velocity, (len(todo), 1)))
+        commands.append(np.tile(w.commands, (len(todo), 1, 1)))
+    fresh = None
+    if effects:
+        engine = Engine(first.replay.scene, len(effects), params=first.replay_params(), effects=effects)
+        traj = simulate(engine, np.concatenate(xs), np.concatenate(spools), np.concatenate(speeds),
+                        np.concatenate(commands))
+        fresh = first.replay.observations.from_trajectory(traj)
+    out, at = [], 0
+    for (w, _), (rows, k, known) in zip(requests, plans):
+        parts = []
+        for kn in known:
+            if kn:
+                parts.append(w.simulated[1])
+            else:
+                parts.append(fresh[at : at + k])
+                at += k
+        out.append(np.stack(parts) if parts else
+                   np.zeros((0, k, w.commands.shape[1], len(w.replay.observations.names))))
+    return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -352,7 +384,7 @@ def _trials(v: np.ndarray, steps: np.ndarray, upper: np.ndarray) -> tuple[np.nda
 
 def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.ndarray] | None = None,
         fixed: Sequence[tuple[Candidate, np.ndarray]] = (), max_evaluations: int = MAX_EVALUATIONS,
-        x_scale: float | None = None, lockstep: "Lockstep | None" = None) -> Fit:
+        x_scale: float | np.ndarray | None = None, lockstep: "Lockstep | None" = None) -> Fit:
     """Fit the candidates ``cands`` together on ``windows`` (see the module's docstring).
 
     Args:
@@ -361,8 +393,8 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
       start: initial values per candidate (default each one's null value nudged into its bounds).
       fixed: candidates held at given values (an effect already selected).
       max_evaluations: the most batched rollouts.
-      x_scale: the trust region's scale in typical magnitudes (default 1 from the null value, 0.2 from a given
-        ``start``: a refit moves little).
+      x_scale: the trust region's scale in typical magnitudes, one for all or (P,) one per parameter (default 1
+        from the null value, 0.2 from a given ``start``: a refit moves little).
       lockstep: run every rollout through it (``Lockstep.judged``: one batch with the other fits it runs).
     """
     t0 = time.perf_counter()

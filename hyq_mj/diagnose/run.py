@@ -74,6 +74,16 @@ class Options:
     thresholds: Thresholds = Thresholds()
     batched: bool = True
 
+    def __post_init__(self) -> None:
+        least = {"fit_top": 1, "pair_top": 0, "max_train": 1, "max_held": 1, "evaluations": 1, "refine_top": 0,
+                 "refit_evaluations": 1}
+        for name, low in least.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+                raise ValueError(f"Options.{name} must be a whole number >= {low}, got {value!r}")
+        if self.names is not None:
+            candidates(self.names)  # an unknown name is a ValueError naming it
+
 
 @dataclasses.dataclass(frozen=True)
 class Tried:
