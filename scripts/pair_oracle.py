@@ -7,9 +7,9 @@ restarted under the truth and profiled, the pair refitted from the hidden values
 held-out windows from start states restarted under the fit. It prints whether that pair would pass forward
 selection's rule against the diagnosis's best single finding (``select.accept_pair``: a higher score and at least
 ``Thresholds.pair`` of what the single left removed). Passing, the miss is the search's (the screen did not rank
-the partner, or the pair fit stopped short of it); failing, no search would find it under this rule (the second
-effect hides under the first one's leftover or the model-form residual). The true pair starts from the truth, so
-this is an upper bound of what the pair stage could reach, not a method.
+the partner, or the pair fit stopped short of it); failing, the true pair refitted locally from the truth does not
+pass either (the second effect hides under the first one's leftover or the model-form residual). The true pair
+starts from the truth, so this bounds what this pair fit reaches, not every search, and it is not a method.
 """
 
 from __future__ import annotations

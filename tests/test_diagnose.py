@@ -142,7 +142,7 @@ def test_a_state_fits_own_prediction_equals_a_fresh_rollout_from_its_states() ->
         np.testing.assert_array_equal(own.channels(rows), bare.channels(rows))
         np.testing.assert_array_equal(own.subset([1, 0]).predict([m]), bare.subset([1, 0]).predict([m]))
         # with start states of its own a row is simulated, whatever its model
-        x = np.tile(own.x, (1, 1)) + 1e-3
+        x = own.x + 1e-3
         np.testing.assert_array_equal(rollout_many([(own, [m])], x=[x])[0], rollout_many([(bare, [m])], x=[x])[0])
     assert rollout_many([(own, [])])[0].shape == (0, len(own)) + own.simulated[1].shape[1:]
 

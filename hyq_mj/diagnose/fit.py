@@ -241,17 +241,17 @@ def rollout_many(requests: Sequence[tuple[Windowset, Sequence[tuple[Effect, ...]
     if any(w.replay is not first.replay or w.commands.shape[1:] != first.commands.shape[1:] for w, _ in requests):
         raise ValueError("rollout_many runs window sets of one replay and one window length together")
     effects, xs, spools, speeds, commands = [], [], [], [], []
-    plans = []  # per request: (rows, K, the rows already simulated)
+    plans = []  # per request: which of its rows the state fit simulated already
     for i, (w, rows) in enumerate(requests):
         k, rows = len(w), [tuple(r) for r in rows]
         known = [x is None and w.simulated is not None and r == w.simulated[0] for r in rows]
-        plans.append((rows, k, known))
+        plans.append(known)
         todo = [r for r, kn in zip(rows, known) if not kn]
         if not todo:
             continue
-        start = np.tile(w.x, (len(rows), 1)) if x is None else np.array(x[i], dtype=float)
-        keep = np.repeat(~np.asarray(known), k)
-        start = _under_offsets(start[keep], k, todo, w.offset)
+        # given start states, every row is simulated (none is known)
+        start = np.tile(w.x, (len(todo), 1)) if x is None else np.array(x[i], dtype=float)
+        start = _under_offsets(start, k, todo, w.offset)
         effects += [model_effects(r) for r in todo for _ in range(k)]
         xs.append(start)
         spools.append(np.tile(w.spool, (len(todo), 1)))
@@ -264,14 +264,11 @@ def rollout_many(requests: Sequence[tuple[Windowset, Sequence[tuple[Effect, ...]
                         np.concatenate(commands))
         fresh = first.replay.observations.from_trajectory(traj)
     out, at = [], 0
-    for (w, _), (rows, k, known) in zip(requests, plans):
-        parts = []
+    for (w, _), known in zip(requests, plans):
+        k, parts = len(w), []
         for kn in known:
-            if kn:
-                parts.append(w.simulated[1])
-            else:
-                parts.append(fresh[at : at + k])
-                at += k
+            parts.append(w.simulated[1] if kn else fresh[at : at + k])
+            at += 0 if kn else k
         out.append(np.stack(parts) if parts else
                    np.zeros((0, k, w.commands.shape[1], len(w.replay.observations.names))))
     return out
@@ -384,7 +381,7 @@ def _trials(v: np.ndarray, steps: np.ndarray, upper: np.ndarray) -> tuple[np.nda
 
 def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.ndarray] | None = None,
         fixed: Sequence[tuple[Candidate, np.ndarray]] = (), max_evaluations: int = MAX_EVALUATIONS,
-        x_scale: float | np.ndarray | None = None, lockstep: "Lockstep | None" = None) -> Fit:
+        x_scale: float | None = None, lockstep: "Lockstep | None" = None) -> Fit:
     """Fit the candidates ``cands`` together on ``windows`` (see the module's docstring).
 
     Args:
@@ -393,8 +390,8 @@ def fit(windows: Windowset, cands: Sequence[Candidate], *, start: Sequence[np.nd
       start: initial values per candidate (default each one's null value nudged into its bounds).
       fixed: candidates held at given values (an effect already selected).
       max_evaluations: the most batched rollouts.
-      x_scale: the trust region's scale in typical magnitudes, one for all or (P,) one per parameter (default 1
-        from the null value, 0.2 from a given ``start``: a refit moves little).
+      x_scale: the trust region's scale in typical magnitudes (default 1 from the null value, 0.2 from a given
+        ``start``: a refit moves little).
       lockstep: run every rollout through it (``Lockstep.judged``: one batch with the other fits it runs).
     """
     t0 = time.perf_counter()
