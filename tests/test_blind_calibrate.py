@@ -3,11 +3,12 @@ keep the none cases none."""
 
 import dataclasses
 import json
+import math
 
 import pytest
 
 from hyq_mj.blind.calibrate import (REPORTED, calibrate, explained, main, partners_for, rates, rederive, spurious,
-                                   tighter_for)
+                                   tighter_for, walk)
 from hyq_mj.diagnose.select import Thresholds
 
 
@@ -115,6 +116,23 @@ def test_the_default_thresholds_are_what_the_stored_tuning_runs_give():
     t, r = calibrate(cases)
     assert t == Thresholds()
     assert r.none == (60, 60)
+
+
+def test_the_walk_s_arrays_give_what_the_plain_rule_gives_at_every_grid_point():
+    # the stored tuning cases under a small grid that reaches every branch: each table set and left out, a floor of
+    # 4 and of 1e4 (found by the floor alone), a structure high and low, an infinite ceiling
+    import pathlib
+
+    stored = sorted((pathlib.Path(__file__).parent.parent / "benchmarks" / "blind").glob("tuning-*.json"))
+    cases = [c for path in stored for c in json.loads(path.read_text(encoding="utf-8"))][::3]
+    grid = {"minimum": (0.3, 0.6), "margin": (None, 0.0), "pair": (0.3, 0.6), "leftover": (0.4, 0.6),
+            "structure": (1e3, 1e9), "floor": (4.0, 1e4), "ceiling": (3e4, math.inf), "partner_margin": (None, 0.0),
+            "leftover_factor": (None, 3.0)}
+    walked = list(walk(cases, grid))
+    assert len(walked) == 2 ** 9
+    assert len({r for _, r, _ in walked}) > 10  # the grid changes the answers
+    for t, r, _ in walked:
+        assert rates(cases, t) == r, t
 
 
 def test_a_second_effect_that_absorbs_what_a_right_finding_leaves_needs_more():

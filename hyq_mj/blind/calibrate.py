@@ -6,7 +6,9 @@ it stored (each candidate's and each pair's ``score``, ``left``, ``floor``, ``be
 of a grid, and prints the set that names the most hidden effects first, with a quarter weight each for finding both
 effects of two-effect cases, answering ``unexplained`` for outside-library effects and not naming wrong effects,
 while answering ``none`` on at least ``R`` of the ``none`` cases (ties go to the stricter set). The rule is
-``select.first_finding``, ``select.verdict`` and ``select.accept_pair`` themselves, run on the stored numbers. Pairs
+``select.first_finding`` and ``select.accept_pair`` themselves, run on the stored numbers, and ``select.verdict``
+on arrays over the cases (``walk``; the set chosen is checked against ``rates``, which runs ``select.verdict`` case
+by case: the full grid takes seconds, not minutes). Pairs
 were judged in the run only for its own first finding, so a grid point whose first finding differs from the run's
 has no pair to consider.
 
@@ -28,9 +30,11 @@ import json
 import math
 import pathlib
 import sys
-from typing import Iterable, Sequence
+from typing import Iterable, Iterator, Sequence
 
-from hyq_mj.diagnose.select import Thresholds, accept_pair, first_finding, verdict
+import numpy as np
+
+from hyq_mj.diagnose.select import Thresholds, accept_pair, first_finding, significant, verdict
 
 REPORTED = 2700
 """Seeds from here on are the reported ones. Under the P loop, seeds 1000-1099 and each hundred from 2000 to 2399
@@ -223,37 +227,118 @@ def rates(cases: Sequence[dict], thresholds: Thresholds, *,
     return Rates(tuple(top1), tuple(both), tuple(none), tuple(outside), tuple(spurious))
 
 
-def calibrate(cases: Sequence[dict], *, none_rate: float = 0.95,
-              grid: dict[str, Iterable[float]] | None = None) -> tuple[Thresholds, Rates]:
-    """The thresholds of ``grid`` that maximise the top-1 rate plus a quarter of (the both-effects rate of two-effect
-    cases, plus the outside-library cases' ``unexplained`` rate, less the fraction of wrong names among the effects
-    named), with ``none`` answered on at least ``none_rate`` of the ``none`` cases; ties to the stricter."""
+def _key(t: Thresholds, r: Rates, none_rate: float, margins: tuple) -> tuple:
+    """What ``calibrate`` maximises: admissible first, then the weighted rates, then the stricter set."""
+    margin, partner, tight = margins
+    admissible = Rates._f(r.none) >= none_rate
+    wrong = r.spurious[0] / r.spurious[1] if r.spurious[1] else 0.0
+    return (admissible, Rates._f(r.top1) + 0.25 * (Rates._f(r.both) + Rates._f(r.outside) - wrong),
+            t.minimum, -1.0 if margin is None else margin, t.pair, -t.leftover, t.structure, -t.ceiling,
+            -1.0 if partner is None else partner, -(1.0 if tight is None else tight))
+
+
+def _selections(cases: Sequence[dict], parsed: Sequence[tuple[list[_Stored], list[_Stored]]], t: Thresholds
+                ) -> dict[str, np.ndarray]:
+    """Per case (arrays of ``len(cases)``), what ``rederive`` reads of ``t`` before the verdict: whether there is a
+    first finding (``select.first_finding``), whether it and the final selection (its pair where
+    ``select.accept_pair`` takes it) are significant, the final's residual left (per scalar, and as a fraction of
+    the nominal's), the best's nominal residual per scalar, and what naming the final's effects would score."""
+    n = len(cases)
+    out = {k: np.zeros(n, dtype=bool) for k in ("has", "sig_best", "sig_final", "right_first", "both")}
+    out.update({k: np.zeros(n) for k in ("after_n", "ratio", "before_n", "wrong", "named")})
+    labels: list[str] = [""] * n
+    for i, (c, (singles, pairs)) in enumerate(zip(cases, parsed)):
+        best = first_finding(singles, t)
+        if best is None:
+            continue
+        final = best
+        own = [q for q in pairs if q.label.startswith(best.label + " + ")]
+        if own and accept_pair(best, own[0], t):
+            final = own[0]
+        found = final.label.split(" + ")
+        labels[i] = final.label
+        out["has"][i] = True
+        out["sig_best"][i], out["sig_final"][i] = significant(best, t), significant(final, t)
+        out["after_n"][i] = final.after / final.n
+        out["ratio"][i] = final.after / final.before if final.before > 0 else math.inf
+        out["before_n"][i] = best.before / best.n
+        out["named"][i] = len(found)
+        out["wrong"][i] = sum(f not in c["truth"] for f in found) if c["kind"] in ("one", "two") else len(found)
+        out["right_first"][i] = found[0] in c["truth"]
+        out["both"][i] = all(x in found for x in c["truth"])
+    out["labels"] = np.array(labels, dtype=object)
+    return out
+
+
+def _fast_rates(kind: np.ndarray, sel: dict[str, np.ndarray], t: Thresholds, leftover: np.ndarray) -> Rates:
+    """``rates`` from ``_selections`` under ``t`` (``leftover``: ``t.leftover_for`` each case's final label): the
+    verdict of ``select.verdict`` on arrays."""
+    explains = (sel["after_n"] <= t.ceiling) & ((sel["ratio"] <= leftover) | (sel["after_n"] <= t.floor))
+    found = sel["has"] & sel["sig_final"] & explains
+    unexplained = sel["has"] & ~found & (sel["sig_best"] | (sel["before_n"] > t.structure))
+    effects = (kind == "one") | (kind == "two")
+    two, nones = kind == "two", kind == "none"
+    outside = ~effects & ~nones  # as in ``rates``: every other kind is held to ``unexplained``
+    named = np.where(found, sel["named"], 0.0)
+    wrong = np.where(found, sel["wrong"], 0.0)
+    return Rates(top1=(int(np.sum(effects & found & sel["right_first"])), int(effects.sum())),
+                 both=(int(np.sum(two & found & sel["both"])), int(two.sum())),
+                 none=(int(np.sum(nones & ~found & ~unexplained)), int(nones.sum())),
+                 outside=(int(np.sum(outside & unexplained)), int(outside.sum())),
+                 spurious=(int(wrong.sum()), int(named.sum())))
+
+
+def walk(cases: Sequence[dict], grid: dict[str, Iterable[float]] | None = None
+         ) -> Iterator[tuple[Thresholds, Rates, tuple]]:
+    """Every set of thresholds of ``grid`` (default ``GRID``) with what it gives on ``cases``, and its margins
+    (``margin``, ``partner_margin``, ``leftover_factor``; None where left out).
+
+    The grid is walked in two levels: the thresholds that decide the first finding and its pair (``minimum``,
+    ``pair``, ``margin``, ``partner_margin``) select per case once, with ``select``'s own functions, and the
+    verdict's thresholds are then tried on arrays over the cases (``rates`` is the plain rule, per case)."""
     grid = GRID if grid is None else grid
     names = [n for n in grid if n not in MARGINS]
+    outer_names = [n for n in names if n in ("minimum", "pair")]
+    inner_names = [n for n in names if n not in outer_names]
     gains, extra, lefts = absorbed(cases), spurious(cases), explained(cases)
     parsed = [_scores(c) for c in cases]
+    kind = np.array([c["kind"] for c in cases], dtype=object)
     default = Thresholds()
-    best_key, best = None, None
-    for margins in itertools.product(*(grid.get(m, (None,)) for m in MARGINS)):
-        margin, partner, tight = margins
-        for values in itertools.product(*(grid[n] for n in names)):
-            chosen = dict(zip(names, values))
+    for margin, partner in itertools.product(grid.get("margin", (None,)), grid.get("partner_margin", (None,))):
+        for outer in itertools.product(*(grid[n] for n in outer_names)):
+            chosen = dict(zip(outer_names, outer))
             if margin is not None:
                 chosen["stricter"] = stricter_for(gains, chosen.get("minimum", default.minimum), margin)
             chosen["partners"] = () if partner is None else partners_for(extra, chosen.get("pair", default.pair),
                                                                          partner)
-            chosen["tighter"] = () if tight is None else tighter_for(lefts, chosen.get("leftover", default.leftover),
-                                                                     tight)
-            t = dataclasses.replace(default, **chosen)
-            r = rates(cases, t, parsed=parsed)
-            admissible = Rates._f(r.none) >= none_rate
-            wrong = r.spurious[0] / r.spurious[1] if r.spurious[1] else 0.0
-            key = (admissible, Rates._f(r.top1) + 0.25 * (Rates._f(r.both) + Rates._f(r.outside) - wrong),
-                   t.minimum, -1.0 if margin is None else margin, t.pair, -t.leftover, t.structure, -t.ceiling,
-                   -1.0 if partner is None else partner, -(1.0 if tight is None else tight))
-            if best_key is None or key > best_key:
-                best_key, best = key, (t, r)
+            sel = _selections(cases, parsed, dataclasses.replace(default, **chosen))
+            labels, codes = np.unique(sel["labels"], return_inverse=True)  # "": no finding, whose leftover is unread
+            leftovers: dict[tuple, np.ndarray] = {}  # per (leftover, tighter): t.leftover_for each case's final
+            for tight in grid.get("leftover_factor", (None,)):
+                for inner in itertools.product(*(grid[n] for n in inner_names)):
+                    values = dict(chosen, **dict(zip(inner_names, inner)))
+                    values["tighter"] = () if tight is None else tighter_for(
+                        lefts, values.get("leftover", default.leftover), tight)
+                    t = dataclasses.replace(default, **values)
+                    if (t.leftover, t.tighter) not in leftovers:
+                        leftovers[t.leftover, t.tighter] = np.array([t.leftover_for(x) for x in labels])[codes]
+                    yield t, _fast_rates(kind, sel, t, leftovers[t.leftover, t.tighter]), (margin, partner, tight)
+
+
+def calibrate(cases: Sequence[dict], *, none_rate: float = 0.95,
+              grid: dict[str, Iterable[float]] | None = None) -> tuple[Thresholds, Rates]:
+    """The thresholds of ``grid`` that maximise the top-1 rate plus a quarter of (the both-effects rate of two-effect
+    cases, plus the outside-library cases' ``unexplained`` rate, less the fraction of wrong names among the effects
+    named), with ``none`` answered on at least ``none_rate`` of the ``none`` cases; ties to the stricter. The set
+    chosen (``walk``'s arrays) is checked against ``rates``, the plain rule, before it is returned."""
+    best_key, best = None, None
+    for t, r, margins in walk(cases, grid):
+        key = _key(t, r, none_rate, margins)
+        if best_key is None or key > best_key:
+            best_key, best = key, (t, r)
     assert best is not None
+    if rates(cases, best[0]) != best[1]:
+        raise RuntimeError("calibrate: the array verdict disagrees with select's rule on the chosen thresholds")
     return best
 
 
