@@ -367,3 +367,27 @@ def test_a_parameters_std_does_not_depend_on_its_units_beside_another() -> None:
     assert np.all(np.isfinite(plain)) and np.all(plain > 0)
     twins = np.column_stack([jac[:, 0], jac[:, 0] * (1.0 + 1e-9 * rng.normal(size=k * n * c))])
     assert np.all(np.isnan(_std(r3, twins, counts)))
+
+
+def test_a_payload_beside_a_first_effect_is_screened_from_start_states_restarted_under_it() -> None:
+    # development two-effect seeds: on 260 (a hold, a hip friction of 63.7 N and a 1.02 kg payload hidden) the
+    # payload removes 0.11 of the true friction's training cost from start states refitted under each probe, at the
+    # 1 kg probe; on 262 (a hold, a knee valve overlap and a sensor delay hidden) the best probe adds 0.23
+    from hyq_mj.blind.cases import case
+    from hyq_mj.diagnose.run import MAX_SCREEN, MAX_TRAIN, RESTARTED_GAIN, _spread, restarted_screen
+
+    by = {c.label: c for c in candidates()}
+    got = {}
+    for seed in (260, 262):
+        c = case(seed, kinds=("two",))
+        (truth,) = [t for t in c.truths if t.name != "payload_mass" and t.name != "sensor_delay"]
+        base = replay(synthesise(c.synthesis))
+        train = Windowset.of(base, _spread(np.arange(0, len(base.windows), 2), MAX_TRAIN))
+        windows = train.subset(_spread(np.arange(len(train)), MAX_SCREEN))
+        first = (by[truth.label], np.array([truth.value, 0.0] if truth.name == "friction" else [truth.value]))
+        got[seed] = restarted_screen(windows.restarted(model([first])), [by["payload_mass"], by["sensor_delay"]],
+                                     first, also=[np.array([0.7])])
+    (value, gain), (delay, _) = got[260]
+    assert value[0] == pytest.approx(1.0) and gain >= RESTARTED_GAIN
+    assert got[262][0][1] < 0.0 and delay.shape == (1,)
+    assert restarted_screen(windows, [], first) == []

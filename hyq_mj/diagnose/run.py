@@ -31,7 +31,7 @@ from hyq_mj.diagnose.candidates import PRESSURE_ONLY, Candidate, applies, candid
 from hyq_mj.diagnose.candidates import model as model_of
 from hyq_mj.diagnose.fit import STEP, Fit, Windowset, fit, window_cost
 from hyq_mj.diagnose.lockstep import Lockstep
-from hyq_mj.diagnose.scan import scan, scans
+from hyq_mj.diagnose.scan import restarted_costs, scan, scans
 from hyq_mj.diagnose.select import (Score, Thresholds, accept_pair, first_finding, ranked, score, significant,
                                    verdict)
 from hyq_mj.recordings.base import Recording
@@ -42,6 +42,18 @@ MAX_TRAIN = 10  # training windows (evenly spread over the recording's even wind
 MAX_HELD = 12  # held-out windows (the odd ones, likewise)
 MAX_SCREEN = 6  # training windows the screen runs on
 PROBES = (0.3, 1.0, 2.0, 3.0, 5.0, 10.0, 30.0)  # typical scales at which the screen probes each parameter (both sides)
+RESTARTED = ("payload_mass",)
+"""The partners that forward selection also screens from start states refitted under each probe
+(``restarted_screen``): where the linear screen did not choose such a partner, it is fitted too when it removes
+``RESTARTED_GAIN`` of the first effect's training cost; where it did, it starts from its best restarted value. On
+development two-effect seed 250 a hidden payload removed 0.25 of the true first effect's training cost there and
+was not among the linear screen's best two partners (on 260, 0.11 at 1 kg; the linear start had stopped the pair fit
+at 0.71 kg of 1.02). On 19 development cases that hide no payload (two-effect 251, 253-259, 262, 264, 265, 267;
+one-effect 300-306), beside each of their true effects (27 in all), its best probe lowered the training cost in
+none. A sensor delay, screened likewise, removed 0.004 and 0.013 where it was hidden (262, 265: holds) and 0.10 where it
+was not (one-effect 304, a hold), so it is left to the linear screen."""
+RESTARTED_PROBES = (1.0, 2.0, 3.0, 5.0, 10.0)  # typical scales of the restarted screen (0.2-2 kg for a payload)
+RESTARTED_GAIN = 0.05  # the least fraction of the training cost such a partner removes to be fitted
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,6 +70,8 @@ class Options:
         fit of a scanned candidate ranked lower: ``to_refine``).
       refit_evaluations: least-squares evaluations of such a refit.
       thresholds: the verdict's thresholds.
+      restarted_partners: forward selection also screens the ``RESTARTED`` partners (a payload) from start
+        states refitted under each probe (``restarted_screen``).
       batched: each stage's fits side by side in one engine batch (``diagnose.lockstep``) and its start-state
         fits one state fit (``Windowset.restarted_many``); False runs each alone, one after another, the plain
         reference that gives the same diagnosis (``scripts/bench_diagnose.py --serial`` times the two).
@@ -73,6 +87,7 @@ class Options:
     refit_evaluations: int = 6
     thresholds: Thresholds = Thresholds()
     batched: bool = True
+    restarted_partners: bool = True
 
     def __post_init__(self) -> None:
         least = {"fit_top": 1, "pair_top": 0, "max_train": 1, "max_held": 1, "evaluations": 1, "refine_top": 0,
@@ -289,6 +304,21 @@ def diagnose(recording: Recording, *, options: Options = Options(),
         chosen = np.argsort(-second.gains, kind="stable")[: options.pair_top]
         partners = [others[i] for i in chosen]
         begin = [(first.values[0], second.starts[i]) for i in chosen]
+        look = [c for c in others if c.name in RESTARTED] if options.restarted_partners else []
+        if look:
+            say(f"screening {', '.join(c.label for c in look)} beside {first.label} from restarted start states")
+            at = {p.label: v for p, (_, v) in zip(partners, begin)}
+            looked = restarted_screen(own.subset(_spread(np.arange(len(own)), MAX_SCREEN)), look,
+                                      (first.candidates[0], first.values[0]), also=[at.get(c.label) for c in look],
+                                      batched=options.batched)
+            for c, best_value in zip(look, looked):
+                if best_value is None:
+                    continue
+                if c.label in at:  # chosen by the linear screen: it starts from its best restarted value
+                    begin[[p.label for p in partners].index(c.label)] = (first.values[0], best_value[0])
+                elif best_value[1] >= RESTARTED_GAIN:
+                    partners.append(c)
+                    begin.append((first.values[0], best_value[0]))
         effects = [model_of(zip((first.candidates[0], p), v)) for p, v in zip(partners, begin)]
         restarted = [w.profiled(e) for w, e in zip(own.restarted_many(effects, batched=options.batched), effects)]
         say(f"fitting {', '.join(f'{first.label} + {p.label}' for p in partners)}{together}")
@@ -307,6 +337,35 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     return Diagnosis(recording=recording, replay=base, train=train, held=held, tried=tried, ranking=tuple(scores),
                      selected=final, verdict=answer, predicted=predicted, elapsed_s=time.perf_counter() - t0,
                      pairs=tuple(pairs), thresholds=options.thresholds)
+
+
+def restarted_screen(windows: Windowset, cands: Sequence[Candidate], first: tuple[Candidate, np.ndarray], *,
+                     also: Sequence[np.ndarray | None] = (), batched: bool = True
+                     ) -> list[tuple[np.ndarray, float] | None]:
+    """Each of ``cands`` (one-parameter candidates) as a second effect beside ``first`` (a candidate at its values),
+    probed at ``RESTARTED_PROBES`` typical scales above its null value (and at its ``also`` value, where given),
+    each judged on ``windows`` from start states refitted under the pair (``scan.restarted_costs``; the first alone
+    is judged likewise). Per candidate: its best value ((1,) array) and the fraction of the first's training cost
+    it removed there, or None where no value has a finite cost.
+
+    A payload trades with the start states beyond the first order that the linear screen's profile sees: on
+    development two-effect seed 250 the hidden payload was not among the linear screen's best two partners."""
+    extra = list(also) + [None] * (len(cands) - len(also))
+    rows = [(i, np.array([v])) for i, c in enumerate(cands) if len(c.keys) == 1
+            for v in sorted({_probe(c, 0, size) for size in RESTARTED_PROBES} - {None}
+                            | ({float(extra[i][0])} if extra[i] is not None else set()))]
+    out: list[tuple[np.ndarray, float] | None] = [None] * len(cands)
+    if not rows:
+        return out
+    costs = [cost for cost, _ in restarted_costs(
+        windows, [model_of([first])] + [model_of([first, (cands[i], v)]) for i, v in rows], batched=batched)]
+    if not (np.isfinite(costs[0]) and costs[0] > 0):
+        return out
+    for (i, v), cost in zip(rows, costs[1:]):
+        gain = float(1.0 - cost / costs[0])
+        if np.isfinite(cost) and (out[i] is None or gain > out[i][1]):
+            out[i] = (v, gain)
+    return out
 
 
 def to_refine(first_pass: Sequence[Score], top: int) -> list[Score]:
