@@ -270,6 +270,7 @@ def _refit_for_scan(seed: int, name: str, excitation: str):
     return truth, train, cand, refit, refit_windows
 
 
+@pytest.mark.slow  # end to end, and long: the first CI pass runs it, the floors pass does not
 def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value() -> None:
     # a delay trades with the start states beyond first order: on the steps of tuning seed 325 (5.57 ms hidden) a
     # first fit from the nominal start states reaches 6.5 ms, and least squares on the windows restarted and
@@ -294,6 +295,7 @@ def test_a_delay_on_steps_is_scanned_from_start_states_refitted_under_each_value
             scan(train, dataclasses.replace(refit, candidates=tuple(other)))
 
 
+@pytest.mark.slow  # end to end, and long: the first CI pass runs it, the floors pass does not
 def test_a_payload_on_a_hold_is_scanned_on_a_grid_relative_to_its_fit() -> None:
     # on a hold a payload's load is taken up by start states fitted to each head: on development seed 532 (2.35 kg
     # hidden) the refit from start states restarted under the first fit stops well short; the scan over 0.9-1.7
@@ -369,6 +371,7 @@ def test_a_parameters_std_does_not_depend_on_its_units_beside_another() -> None:
     assert np.all(np.isnan(_std(r3, twins, counts)))
 
 
+@pytest.mark.slow  # end to end, and long: the first CI pass runs it, the floors pass does not
 def test_a_payload_beside_a_first_effect_is_screened_from_start_states_restarted_under_it() -> None:
     # development two-effect seeds: on 260 (a hold, a hip friction of 63.7 N and a 1.02 kg payload hidden) the
     # payload removes 0.11 of the true friction's training cost from start states refitted under each probe, at the

@@ -53,6 +53,7 @@ def test_bad_input_is_a_one_line_error(capsys, tmp_path, leak_csv) -> None:
     assert not (tmp_path / "o1").exists()
 
 
+@pytest.mark.slow  # end to end, and long: the first CI pass runs it, the floors pass does not
 def test_a_run_writes_the_reports_and_a_model_the_simulator_loads(capsys, tmp_path, leak_csv) -> None:
     out = tmp_path / "diag"
     assert cli.main([str(leak_csv), "--out", str(out), "--candidates", "external_leakage", "--quiet"]) == 0
@@ -75,6 +76,7 @@ def test_a_run_writes_the_reports_and_a_model_the_simulator_loads(capsys, tmp_pa
     assert capsys.readouterr().out.startswith("found")
 
 
+@pytest.mark.slow  # end to end, and long: the first CI pass runs it, the floors pass does not
 def test_blind_cli_runs_end_to_end(capsys, tmp_path) -> None:
     out = tmp_path / "blind"
     assert blind_cli.main(["--cases", "2", "--seed", "1000", "--duration", "1.5", "--fast", "--out", str(out)]) == 0

@@ -13,6 +13,7 @@ FILES = ("tune.json", "fig7_valve_bode.png", "plant_bode.png", "tuned_steps.png"
          "fig8_linear_vs_nonlinear.png")
 
 
+@pytest.mark.slow  # end to end, and long: the first CI pass runs it, the floors pass does not
 def test_tune_writes_the_table_figures_and_numbers(tmp_path, capsys):
     out = tmp_path / "tune"
     assert tune.main(["--out", str(out), "--maxiter", "15"]) == 0
