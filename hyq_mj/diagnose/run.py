@@ -49,9 +49,10 @@ RESTARTED = ("payload_mass",)
 development two-effect seed 250 a hidden payload removed 0.25 of the true first effect's training cost there and
 was not among the linear screen's best two partners (on 260, 0.11 at 1 kg; the linear start had stopped the pair fit
 at 0.71 kg of 1.02). On 19 development cases that hide no payload (two-effect 251, 253-259, 262, 264, 265, 267;
-one-effect 300-306), beside each of their true effects (27 in all), its best probe lowered the training cost in
-none. A sensor delay, screened likewise, removed 0.004 and 0.013 where it was hidden (262, 265: holds) and 0.10 where it
-was not (one-effect 304, a hold), so it is left to the linear screen."""
+one-effect 300-306), beside each of their true effects other than a delay (27 of 31), its best probe lowered the
+training cost in none. A sensor delay, screened likewise, removed 0.004 and 0.013 on the two cases hiding one where
+it was screened (262, 265: holds) and up to 0.10 where none was hidden (one-effect 304, a hold), so it is left to
+the linear screen."""
 RESTARTED_PROBES = (1.0, 2.0, 3.0, 5.0, 10.0)  # typical scales of the restarted screen (0.2-2 kg for a payload)
 RESTARTED_GAIN = 0.05  # the least fraction of the training cost such a partner removes to be fitted
 
