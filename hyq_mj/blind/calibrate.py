@@ -185,16 +185,20 @@ def _scores(case: dict) -> tuple[list[_Stored], list[_Stored]]:
     return singles, pairs
 
 
+def _select(singles: list[_Stored], pairs: list[_Stored], thresholds: Thresholds
+            ) -> tuple[_Stored | None, _Stored | None]:
+    """A stored case's first finding (``select.first_finding``) and its final selection: its own best pair where
+    ``select.accept_pair`` takes it, else the finding itself."""
+    best = first_finding(singles, thresholds)
+    own = [q for q in pairs if best is not None and q.label.startswith(best.label + " + ")]
+    return best, (own[0] if own and accept_pair(best, own[0], thresholds) else best)
+
+
 def rederive(case: dict, thresholds: Thresholds, *, parsed: tuple[list[_Stored], list[_Stored]] | None = None
              ) -> tuple[str, tuple[str, ...]]:
     """The verdict and the named labels of one stored case under ``thresholds`` (``parsed``: its ``_scores``,
     where already read)."""
-    singles, pairs = _scores(case) if parsed is None else parsed
-    best = first_finding(singles, thresholds)
-    final = best
-    own = [q for q in pairs if best is not None and q.label.startswith(best.label + " + ")]
-    if best is not None and own and accept_pair(best, own[0], thresholds):
-        final = own[0]
+    best, final = _select(*(_scores(case) if parsed is None else parsed), thresholds)
     answer = verdict(best, final, thresholds)
     return answer, (tuple(final.label.split(" + ")) if answer == "found" and final is not None else ())
 
@@ -248,13 +252,9 @@ def _selections(cases: Sequence[dict], parsed: Sequence[tuple[list[_Stored], lis
     out.update({k: np.zeros(n) for k in ("after_n", "ratio", "before_n", "wrong", "named")})
     labels: list[str] = [""] * n
     for i, (c, (singles, pairs)) in enumerate(zip(cases, parsed)):
-        best = first_finding(singles, t)
+        best, final = _select(singles, pairs, t)
         if best is None:
             continue
-        final = best
-        own = [q for q in pairs if q.label.startswith(best.label + " + ")]
-        if own and accept_pair(best, own[0], t):
-            final = own[0]
         found = final.label.split(" + ")
         labels[i] = final.label
         out["has"][i] = True
