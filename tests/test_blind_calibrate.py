@@ -63,6 +63,7 @@ def test_thresholds_refuse_values_out_of_range(kwargs):
         Thresholds(**kwargs)
 
 
+@pytest.mark.slow
 def test_calibration_keeps_none_cases_none():
     t, r = calibrate([FOUND, WEAK, PAIR], none_rate=1.0)
     assert r.none == (1, 1)
@@ -71,6 +72,7 @@ def test_calibration_keeps_none_cases_none():
     assert rates([FOUND, WEAK, PAIR], t) == r
 
 
+@pytest.mark.slow
 def test_cli_refuses_reported_seeds_and_bad_files(tmp_path, capsys):
     bad = tmp_path / "r.json"
     bad.write_text(json.dumps([dict(FOUND, seed=REPORTED)]))
@@ -104,6 +106,7 @@ def test_a_stricter_partner_needs_its_own_minimum_of_what_the_first_left():
     assert rederive(PAIR, strict) == ("found", ("friction[knee]",))
 
 
+@pytest.mark.slow
 def test_the_default_thresholds_are_what_the_stored_tuning_runs_give():
     # benchmarks/blind/tuning-*.json: the blind runs on the tuning seeds that the defaults were calibrated on
     import pathlib

@@ -22,6 +22,7 @@ def leak_csv(tmp_path_factory):
     return write_csv(recording, tmp_path_factory.mktemp("cli") / "leak.csv")
 
 
+@pytest.mark.slow
 def test_the_command_writes_the_comparison_and_a_self_contained_report(leak_csv, tmp_path, capsys):
     out = tmp_path / "out"
     assert run([str(leak_csv), "--out", str(out), "--window", "0.25"]) == 0

@@ -53,6 +53,7 @@ def test_unusable_options_are_refused_by_name() -> None:
     assert Options(pair_top=0, refine_top=0).pair_top == 0
 
 
+@pytest.mark.slow
 def test_hidden_knee_leak_is_found_with_its_conductance(leak) -> None:
     assert leak.verdict == "found"
     first = leak.selected.fit.candidates[0]
@@ -65,6 +66,7 @@ def test_hidden_knee_leak_is_found_with_its_conductance(leak) -> None:
     assert after["q_knee"] < 0.5 * before["q_knee"]
 
 
+@pytest.mark.slow
 def test_a_diagnosis_batched_equals_its_plain_reference(leak) -> None:
     # batched (fits side by side, start states of many models in one fit) against every fit alone: the same
     # diagnosis to the last bit
@@ -78,12 +80,14 @@ def test_a_diagnosis_batched_equals_its_plain_reference(leak) -> None:
     np.testing.assert_array_equal(leak.predicted, plain.predicted)
 
 
+@pytest.mark.slow
 def test_clean_recording_is_none() -> None:
     d = diagnose(_recording(()), options=FAST)
     assert d.verdict == "none"
     assert d.effects == ()
 
 
+@pytest.mark.slow
 def test_valve_dead_time_gets_no_confident_wrong_name() -> None:
     # outside the library: measured, the best candidates remove little of it (held-out gain below the minimum)
     d = diagnose(_recording((), dead_time=0.015), options=FAST)

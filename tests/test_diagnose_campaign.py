@@ -64,6 +64,7 @@ def _check(rows: list[dict], out: pathlib.Path, single: dict[str, dict], stems: 
         assert row["nrmse_before"] > 0 and row["nrmse_after"] > 0 and row["elapsed_s"] > 0
 
 
+@pytest.mark.slow
 def test_a_campaign_in_this_process_equals_the_single_run(capsys, tmp_path, recordings, single) -> None:
     out = tmp_path / "serial"
     assert cli.main([str(recordings / "cl*.csv"), "--workers", "0", "--out", str(out)] + CANDIDATES) == 0
@@ -71,6 +72,7 @@ def test_a_campaign_in_this_process_equals_the_single_run(capsys, tmp_path, reco
     assert "1 recordings: 1 none" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_a_campaign_on_two_dask_workers_has_one_row_per_recording(capsys, tmp_path, recordings, single) -> None:
     out = tmp_path / "dask"
     argv = [str(recordings / "clean.csv"), str(recordings / "leak.csv"), "--workers", "2", "--out", str(out)]

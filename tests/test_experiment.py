@@ -57,6 +57,7 @@ def test_at_most_two_switches_per_border_and_no_chatter(runs):
             assert np.count_nonzero(np.diff(signs)) <= 8  # a few reversals per cycle, not a buzz
 
 
+@pytest.mark.slow
 def test_run_writes_metrics_figures_and_series(tmp_path):
     out = tmp_path / "run"
     done = subprocess.run([sys.executable, "-m", "hyq_mj.run", "--out", str(out), "--cycles", "1", "--quiet"],
@@ -85,6 +86,7 @@ def test_run_writes_metrics_figures_and_series(tmp_path):
     assert (out / "metrics.json").read_bytes() == before
 
 
+@pytest.mark.slow
 def test_custom_gains_and_bad_gain_files(tmp_path):
     gains = tmp_path / "gains.json"
     gains.write_text(json.dumps({"pid": {"kp": [1.5, 2.5], "ki": [1.0, 1.0], "kd": [0.0, 0.0]}}))
@@ -100,6 +102,7 @@ def test_custom_gains_and_bad_gain_files(tmp_path):
     assert bad.returncode == 2 and "PIDGains.kp" in bad.stderr and str(gains) in bad.stderr
 
 
+@pytest.mark.slow
 def test_bad_options_are_clear_errors(tmp_path):
     afile = tmp_path / "afile"
     afile.write_text("x")

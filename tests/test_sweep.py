@@ -162,6 +162,7 @@ def test_ctrl_c_keeps_the_finished_chunks_and_resume_goes_on(serial: pathlib.Pat
     pd.testing.assert_frame_equal(_table(out), _table(serial), check_exact=True)
 
 
+@pytest.mark.slow
 def test_ctrl_c_on_the_embedded_cluster_is_one_line_and_resumable(tmp_path: pathlib.Path) -> None:
     """A real SIGINT to the command's process group (as a terminal sends it, workers included) while it runs."""
     doc = {**SPEC, "duration": 1.0, "chunk": 1, "time_series": False}
@@ -298,6 +299,7 @@ def test_bad_options_are_one_line(tmp_path: pathlib.Path, capsys: pytest.Capture
     assert "not valid JSON (line 1" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_the_command_line_on_the_cluster(scheduler: str, serial: pathlib.Path, tmp_path: pathlib.Path,
                                          capsys: pytest.CaptureFixture) -> None:
     path = tmp_path / "spec.json"

@@ -44,6 +44,7 @@ def test_fast_loop_matches_python_control(knee_plants):
     assert fast.step(np.array([50.0, 0.0, 0.0])) is None  # far too much gain: unstable, rejected
 
 
+@pytest.mark.slow
 def test_tuned_knee_meets_the_specification_on_both_directions(knee_plants):
     spec = Specification()
     tuned = tune(list(knee_plants.flowing), spec=spec, maxiter=12)
