@@ -8,6 +8,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from hyq_mj._jit import jit
 from hyq_mj.engine import layout as L
 from hyq_mj.engine.effects.base import Effect
 from hyq_mj.engine.engine import Engine
@@ -39,36 +40,59 @@ class InitialState:
                      spool_velocity=self.spool_velocity)
 
 
+@jit
+def _record(k: int, time: np.ndarray, command: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, state: np.ndarray,
+            ctrl: np.ndarray, qadr: np.ndarray, dofadr: np.ndarray, t: np.ndarray, u: np.ndarray, q: np.ndarray,
+            dq: np.ndarray, p: np.ndarray, ps: np.ndarray, z: np.ndarray, hf: np.ndarray, cf: np.ndarray,
+            v: np.ndarray, flows: np.ndarray, relief: np.ndarray, qp: np.ndarray) -> None:
+    """Sample ``k`` of every read-out of N rows, copied into the (N, T, ...) arrays ``t`` ... ``qp`` (the fields
+    of ``Trajectory`` in order) from the engine's state (N, STATE_SIZE), commands (N, 2), MuJoCo's ``time`` (N,),
+    ``qpos`` (N, nq), ``qvel`` (N, nv) and ``ctrl`` (N, nu); ``qadr``, ``dofadr`` (2,) the joints' addresses."""
+    for i in range(state.shape[0]):
+        t[i, k] = time[i]
+        ps[i, k] = state[i, L.PS]
+        relief[i, k] = state[i, L.RELIEF_FLOW]
+        for j in range(2):
+            o = j * L.JOINT_STATE
+            u[i, k, j] = command[i, j]
+            q[i, k, j] = qpos[i, qadr[j]]
+            dq[i, k, j] = qvel[i, dofadr[j]]
+            p[i, k, j, 0] = state[i, o + L.PA]
+            p[i, k, j, 1] = state[i, o + L.PB]
+            z[i, k, j] = state[i, o + L.Z]
+            hf[i, k, j] = state[i, o + L.FORCE]
+            cf[i, k, j] = ctrl[i, j]
+            v[i, k, j] = state[i, o + L.VELOCITY]
+            flows[i, k, j, 0] = state[i, o + L.FLOW_A]
+            flows[i, k, j, 1] = state[i, o + L.FLOW_B]
+        for m in range(qpos.shape[1]):
+            qp[i, k, m] = qpos[i, m]
+
+
+FIELDS = ("time", "command", "q", "dq", "pressures", "supply_pressure", "spool", "hydraulic_force", "cylinder_force",
+          "piston_velocity", "chamber_flows", "relief_flow", "qpos")
+"""The read-outs a ``Recorder`` samples, in ``_record``'s order (every field of ``Trajectory``)."""
+
+
 class Recorder:
-    """Preallocated (N, T, ...) arrays filled from an engine after each step."""
+    """Preallocated (N, T, ...) arrays filled from an engine after each step, by one compiled copy per step."""
 
     def __init__(self, engine: Engine, nstep: int) -> None:
         n = engine.nsim
         self.engine = engine
-        self.arrays = {
-            "time": np.empty((n, nstep)), "command": np.empty((n, nstep, 2)), "q": np.empty((n, nstep, 2)),
-            "dq": np.empty((n, nstep, 2)), "pressures": np.empty((n, nstep, 2, 2)),
-            "supply_pressure": np.empty((n, nstep)), "spool": np.empty((n, nstep, 2)),
-            "hydraulic_force": np.empty((n, nstep, 2)), "cylinder_force": np.empty((n, nstep, 2)),
-            "piston_velocity": np.empty((n, nstep, 2)), "chamber_flows": np.empty((n, nstep, 2, 2)),
-            "relief_flow": np.empty((n, nstep)), "qpos": np.empty((n, nstep, engine.model.nq)),
-        }
+        shapes = {"time": (), "command": (2,), "q": (2,), "dq": (2,), "pressures": (2, 2), "supply_pressure": (),
+                  "spool": (2,), "hydraulic_force": (2,), "cylinder_force": (2,), "piston_velocity": (2,),
+                  "chamber_flows": (2, 2), "relief_flow": (), "qpos": (engine.model.nq,)}
+        self.arrays = {name: np.empty((n, nstep, *shapes[name])) for name in FIELDS}
+        self._out = tuple(self.arrays[name] for name in FIELDS)
+        self._qadr = np.asarray(engine.index.qpos, dtype=np.int64)
+        self._dofadr = np.asarray(engine.index.dof, dtype=np.int64)
 
     def record(self, k: int) -> None:
-        e, a = self.engine, self.arrays
-        a["time"][:, k] = e.time
-        a["command"][:, k] = e.command
-        a["q"][:, k] = e.q
-        a["dq"][:, k] = e.dq
-        a["pressures"][:, k] = e.chambers(L.PA, L.PB)
-        a["supply_pressure"][:, k] = e.state[:, L.PS]
-        a["spool"][:, k] = e.field(L.Z)
-        a["hydraulic_force"][:, k] = e.field(L.FORCE)
-        a["cylinder_force"][:, k] = e._ctrl[:, :2]
-        a["piston_velocity"][:, k] = e.field(L.VELOCITY)
-        a["chamber_flows"][:, k] = e.chambers(L.FLOW_A, L.FLOW_B)
-        a["relief_flow"][:, k] = e.state[:, L.RELIEF_FLOW]
-        a["qpos"][:, k] = e._qpos
+        """Sample ``k`` of every read-out: the engine's state now."""
+        e = self.engine
+        time = e._time if e.batch is not None else np.array([e.data.time])
+        _record(k, time, e.command, e._qpos, e._qvel, e.state, e._ctrl, self._qadr, self._dofadr, *self._out)
 
     def trajectory(self, upto: int | None = None) -> Trajectory:
         return Trajectory(**{k: v[:, :upto] for k, v in self.arrays.items()})
