@@ -91,8 +91,7 @@ class Recorder:
     def record(self, k: int) -> None:
         """Sample ``k`` of every read-out: the engine's state now."""
         e = self.engine
-        time = e._time if e.batch is not None else np.array([e.data.time])
-        _record(k, time, e.command, e._qpos, e._qvel, e.state, e._ctrl, self._qadr, self._dofadr, *self._out)
+        _record(k, e.time, e.command, e._qpos, e._qvel, e.state, e._ctrl, self._qadr, self._dofadr, *self._out)
 
     def trajectory(self, upto: int | None = None) -> Trajectory:
         return Trajectory(**{k: v[:, :upto] for k, v in self.arrays.items()})
