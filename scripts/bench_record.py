@@ -57,7 +57,12 @@ def main() -> None:
     p.add_argument("--rows", default="16,64,256", help="rows per batch, comma-separated (default 16,64,256)")
     p.add_argument("--rounds", type=int, default=5, help="interleaved rounds; medians are printed (default 5)")
     args = p.parse_args()
-    rows = [int(r) for r in args.rows.split(",")]
+    try:
+        rows = [int(r) for r in args.rows.split(",")]
+    except ValueError:
+        p.error(f"--rows must be whole numbers separated by commas, got {args.rows!r}")
+    if min(rows) < 1 or args.steps < 1 or args.rounds < 1:
+        p.error("--rows, --steps and --rounds must be whole numbers >= 1")
     print(f"{args.steps} steps per rollout, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}; "
           "simulated s per wall s (higher is better)")
     rng = np.random.default_rng(0)
