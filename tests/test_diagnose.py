@@ -398,3 +398,31 @@ def test_a_payload_beside_a_first_effect_is_screened_from_start_states_restarted
     assert value[0] == pytest.approx(1.0) and gain >= RESTARTED_GAIN
     assert got[262][0][1] < 0.0 and delay.shape == (1,)
     assert restarted_screen(windows, [], first) == []
+
+
+def test_a_hold_leaves_the_effects_it_cannot_show_weak_and_the_sentence_says_so() -> None:
+    import types as _types
+
+    from hyq_mj.diagnose.report import sentence
+    from hyq_mj.diagnose.run import HOLD_SPAN, HOLD_WEAK, holds_still, identifiable
+
+    t = np.arange(2000) * 1e-3
+    hold = _types.SimpleNamespace(q=np.column_stack([0.3 + 0.004 * np.sin(9 * t), -0.8 + 0.002 * np.cos(5 * t)]))
+    steps = _types.SimpleNamespace(q=hold.q + np.column_stack([np.zeros_like(t), 0.2 * (t > 1.0)]))
+    assert holds_still(hold) and not holds_still(steps)
+    creep = _types.SimpleNamespace(q=hold.q + np.column_stack([0.6 * HOLD_SPAN * t, np.zeros_like(t)]))  # 1.2 spans
+    assert not holds_still(creep)
+    tried = [_types.SimpleNamespace(candidate=c) for c in candidates()]
+    on_hold = identifiable(_types.SimpleNamespace(recording=hold, tried=tried, angles_only=False))
+    moving = identifiable(_types.SimpleNamespace(recording=steps, tried=tried, angles_only=True))
+    assert {k for k, v in on_hold.items() if v.startswith("weak")} == set(HOLD_WEAK)
+    assert on_hold["internal_leakage"] == on_hold["supply_droop"] == "identifiable"
+    assert "play" in on_hold["valve_overlap"] and moving["valve_overlap"] == "identifiable"
+    assert moving["bulk_modulus"].startswith("weak") and "no pressures" in moving["bulk_modulus"]
+    none = sentence(None, {"verdict": "none", "holds_still": True, "identifiable": on_hold})
+    assert "held still" in none and "sensor_delay" in none and "internal_leakage" not in none
+    assert "held still" not in sentence(None, {"verdict": "none", "holds_still": False, "identifiable": moving})
+    found = sentence(None, {"verdict": "found", "identifiable": on_hold, "effects": [
+        {"name": "valve_overlap", "label": "valve_overlap[knee]", "gain": 0.7,
+         "parameters": {"size": {"value": 0.01, "std": 0.01, "unit": "1"}}}]})
+    assert "identifies valve_overlap weakly" in found and "play" in found

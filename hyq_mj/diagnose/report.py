@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from hyq_mj.diagnose.candidates import Candidate
-from hyq_mj.diagnose.run import Diagnosis, identifiable
+from hyq_mj.diagnose.run import Diagnosis, holds_still, identifiable
 from hyq_mj.diagnose.select import Score, significant
 
 EQUATIONS = {
@@ -116,21 +116,28 @@ def summary(d: Diagnosis, *, source: str) -> dict:
     return {"verdict": d.verdict, "effects": effects, "candidates": cands,
             "noise_floor": {n: float(v) for n, v in zip(obs.names, obs.sigma)},
             "unexplained": unexplained, "recording": source, "elapsed_s": round(d.elapsed_s, 3),
-            "angles_only": d.angles_only, "identifiable": identifiable(d),
+            "angles_only": d.angles_only, "holds_still": holds_still(d.recording), "identifiable": identifiable(d),
             "held_out_windows": int(len(d.held)), "training_windows": int(len(d.train))}
 
 
 def sentence(d: Diagnosis, data: dict) -> str:
-    """The verdict in one sentence."""
+    """The verdict in one sentence (and, where the recording identifies some candidates weakly, which and why)."""
+    weak = {k: v.removeprefix("weak: ") for k, v in data.get("identifiable", {}).items() if v.startswith("weak")}
     if data["verdict"] == "found":
         parts = []
         for e in data["effects"]:
             p = ", ".join(_value(k, v) for k, v in e["parameters"].items() if v["value"] is not None)
             parts.append(f"{e['label']} ({p})")
+        names = dict.fromkeys(e["label"].split("[")[0] for e in data["effects"])
+        caveats = "".join(f" This recording identifies {n} weakly: {weak[n]}." for n in names if n in weak)
         return (f"The model lacks {' and '.join(parts)}: adding it removes {100 * data['effects'][0]['gain']:.0f} % "
-                "of the held-out residual.")
+                "of the held-out residual." + caveats)
     if data["verdict"] == "none":
-        return "No candidate effect removes enough of the held-out residual: the model agrees with the recording."
+        still = (f" The leg held still, so {', '.join(sorted(weak))} would barely change this recording: the verdict "
+                 "does not rule them out (a recording with motion, steps or a chirp, would)."
+                 if data.get("holds_still") and weak else "")
+        return ("No candidate effect removes enough of the held-out residual: the model agrees with the recording."
+                + still)
     u = data["unexplained"][0]
     left = f", {u['floors_left']:.3g} times the noise floor" if u.get("floors_left") is not None else ""
     partial = f" (the best candidate, {u['best_partial']}, leaves {100 * u['residual_left']:.0f} %{left})" \
