@@ -422,6 +422,10 @@ def test_a_hold_leaves_the_effects_it_cannot_show_weak_and_the_sentence_says_so(
     none = sentence(None, {"verdict": "none", "holds_still": True, "identifiable": on_hold})
     assert "held still" in none and "sensor_delay" in none and "internal_leakage" not in none
     assert "held still" not in sentence(None, {"verdict": "none", "holds_still": False, "identifiable": moving})
+    no_pressures = identifiable(_types.SimpleNamespace(recording=hold, tried=tried, angles_only=True))
+    assert "no pressures" in no_pressures["internal_leakage"] and "no pressures" in no_pressures["bulk_modulus"]
+    assert "internal_leakage" not in sentence(None, {"verdict": "none", "holds_still": True,
+                                                     "identifiable": no_pressures})
     found = sentence(None, {"verdict": "found", "identifiable": on_hold, "effects": [
         {"name": "valve_overlap", "label": "valve_overlap[knee]", "gain": 0.7,
          "parameters": {"size": {"value": 0.01, "std": 0.01, "unit": "1"}}}]})

@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from hyq_mj.diagnose.candidates import Candidate
-from hyq_mj.diagnose.run import Diagnosis, holds_still, identifiable
+from hyq_mj.diagnose.run import HOLD_WEAK, Diagnosis, holds_still, identifiable
 from hyq_mj.diagnose.select import Score, significant
 
 EQUATIONS = {
@@ -133,9 +133,10 @@ def sentence(d: Diagnosis, data: dict) -> str:
         return (f"The model lacks {' and '.join(parts)}: adding it removes {100 * data['effects'][0]['gain']:.0f} % "
                 "of the held-out residual." + caveats)
     if data["verdict"] == "none":
-        still = (f" The leg held still, so {', '.join(sorted(weak))} would barely change this recording: the verdict "
-                 "does not rule them out (a recording with motion, steps or a chirp, would)."
-                 if data.get("holds_still") and weak else "")
+        hidden = sorted(n for n in weak if n in HOLD_WEAK)  # weak for the hold, not for want of pressures
+        still = (f" The leg held still, so {', '.join(hidden)} would barely change this recording: the verdict does "
+                 "not rule them out (a recording with motion, steps or a chirp, would)."
+                 if data.get("holds_still") and hidden else "")
         return ("No candidate effect removes enough of the held-out residual: the model agrees with the recording."
                 + still)
     u = data["unexplained"][0]
