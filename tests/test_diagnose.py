@@ -430,3 +430,43 @@ def test_a_hold_leaves_the_effects_it_cannot_show_weak_and_the_sentence_says_so(
         {"name": "valve_overlap", "label": "valve_overlap[knee]", "gain": 0.7,
          "parameters": {"size": {"value": 0.01, "std": 0.01, "unit": "1"}}}]})
     assert "identifies valve_overlap weakly" in found and "play" in found
+
+
+def test_a_finding_names_the_single_fits_that_explain_nearly_as_much_as_its_rivals() -> None:
+    # rivals are the other single findings that leave at most RIVAL times what the named first effect leaves alone:
+    # not the named effects themselves, not pairs, not fits under their own minimum, and none past the factor
+    import types as _types
+
+    from hyq_mj.diagnose.fit import Fit
+    from hyq_mj.diagnose.report import sentence
+    from hyq_mj.diagnose.select import RIVAL, Score, Thresholds, rivals
+
+    by = {c.label: c for c in candidates()}
+
+    def judged(labels: tuple[str, ...], after: float) -> Score:
+        cs = tuple(by[x] for x in labels)
+        f = Fit(candidates=cs, values=tuple(c.null.copy() for c in cs), std=tuple(np.zeros_like(c.null) for c in cs),
+                effects=(), cost=(1.0, 1.0), evaluations=0, elapsed_s=0.0, status="")
+        return Score(fit=f, before=1000.0, after=after, n=1000, per_channel=np.zeros((1, 2)),
+                     per_window=np.zeros((1, 2)))
+
+    friction = judged(("friction[knee]",), 60.0)
+    payload = judged(("payload_mass",), RIVAL * 60.0 - 1.0)  # just inside the factor
+    leak = judged(("internal_leakage[knee]",), RIVAL * 60.0 + 1.0)  # just past it
+    bulk = judged(("bulk_modulus",), 100.0)  # removes 0.9: above its stricter minimum (0.61), below a stricter 0.95
+    weak = judged(("sensor_delay",), 700.0)  # not a finding: removes 0.3
+    pair = judged(("friction[knee]", "payload_mass"), 30.0)
+    ranked = [friction, payload, bulk, leak, weak]
+    t = Thresholds()
+    assert [s.label for s in rivals(ranked, friction, t)] == ["payload_mass", "bulk_modulus"]
+    strict = Thresholds(stricter=(("bulk_modulus", 0.95),))
+    assert [s.label for s in rivals(ranked, friction, strict)] == ["payload_mass"]
+    assert [s.label for s in rivals(ranked, pair, t)] == ["bulk_modulus"]  # the pair's partner is named
+    assert rivals([payload, bulk], friction, t) == []  # the first effect's own single score is not there
+    assert rivals(ranked, friction, t, factor=1.0) == []
+    data = {"verdict": "found", "identifiable": {}, "rivals": [{"label": "payload_mass", "gain": 0.88}],
+            "effects": [{"name": "friction", "label": "friction[knee]", "gain": 0.94,
+                         "parameters": {"coulomb": {"value": 40.0, "std": 2.0, "unit": "N"}}}]}
+    said = sentence(_types.SimpleNamespace(), data)
+    assert "payload_mass (removes 88 %)" in said and "only weakly" in said
+    assert "nearly as much" not in sentence(_types.SimpleNamespace(), dict(data, rivals=[]))

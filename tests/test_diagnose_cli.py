@@ -65,6 +65,7 @@ def test_a_run_writes_the_reports_and_a_model_the_simulator_loads(capsys, tmp_pa
     named = [c for c in data["candidates"] if c["label"] == data["effects"][0]["label"]][0]
     own = Thresholds().minimum_for(named["label"])  # each candidate's own minimum
     assert named["finding"] is True and named["gain"] >= named["minimum"] == own
+    assert isinstance(data["rivals"], list) and all(r["label"] != named["label"] for r in data["rivals"])
     page = (out / "report.html").read_text(encoding="utf-8")
     assert "Verdict: found" in page and page.count("data:image/png;base64,") == 3
     effects = fx.load(out / "model.json")
@@ -84,5 +85,6 @@ def test_blind_cli_runs_end_to_end(capsys, tmp_path) -> None:
     assert "confusion matrix" in text and "top-1 correct" in text and "time per recording" in text
     stored = json.loads((out / "results.json").read_text(encoding="utf-8"))
     assert len(stored) == 2 and {c["controller"] for c in stored} == {"paper"}  # the lab's loop by default
+    assert all(isinstance(c["rivals"], list) for c in stored)  # recorded ([] where nothing was found)
     with pytest.raises(SystemExit):
         raise SystemExit(blind_cli.main(["--cases", "0"]))

@@ -9,6 +9,7 @@ import numpy as np
 
 from hyq_mj.blind.cases import Case
 from hyq_mj.diagnose.run import Diagnosis
+from hyq_mj.diagnose.select import rivals
 
 
 DETECTABLE = 1.0
@@ -56,6 +57,8 @@ class Outcome:
         label: a second effect can be too small to be seen at all.
       controller: the lab loop the recording was made under (``synth.CONTROLLERS``; results stored before this
         field were all made under ``p``).
+      rivals: for a finding, the single fits that explain nearly as much as its first effect
+        (``diagnose.select.rivals``); None where the run did not record them (before 2026-12-24).
     """
 
     seed: int
@@ -77,6 +80,7 @@ class Outcome:
     spreads: dict[str, float] = dataclasses.field(default_factory=dict)
     alone: dict[str, float] = dataclasses.field(default_factory=dict)
     controller: str = "p"
+    rivals: tuple[str, ...] | None = None
 
     @property
     def seen(self) -> bool:
@@ -139,12 +143,13 @@ def judge(case: Case, d: Diagnosis, *, detectability: float = float("nan"),
                                    floor=s.after / s.n, before=s.before / s.n)
     for t in d.tried:
         scores.setdefault(t.candidate.label, {})["screen"] = t.screen
+    close = tuple(r.label for r in rivals(d.ranking, d.selected, d.thresholds)) if found else ()
     return Outcome(seed=case.seed, kind=case.kind, truth=labels, verdict=d.verdict, found=found, ranking=ranking,
                    top1=top1, top3=top3, both=both, errors=errors,
                    nrmse_before=float(np.mean(list(before.values()))), nrmse_after=float(np.mean(list(after.values()))),
                    elapsed_s=d.elapsed_s, scores=scores, detectability=detectability,
                    excitation=case.synthesis.excitation, spreads=spreads,
-                   alone=dict(alone or {}), controller=case.synthesis.controller)
+                   alone=dict(alone or {}), controller=case.synthesis.controller, rivals=close)
 
 
 def failed(case: Case, error: Exception, elapsed_s: float, *, detectability: float = float("nan"),
@@ -218,6 +223,12 @@ def table(outcomes: list[Outcome]) -> str:
     lines.append(f"one-effect findings with a spurious second effect: "
                  f"{rate([len(o.found) > 1 for o in outcomes if o.kind == 'one' and o.found])}; wrong effects named in all "
                  f"findings: {rate([f not in o.truth for o in outcomes if o.found for f in o.found])}")
+    told = [o for o in outcomes if o.found and o.rivals is not None]
+    if told:
+        right = [o for o in told if o.top1]
+        lines.append(f"findings with rivals (diagnose.select.rivals): right first findings with one "
+                     f"{rate([bool(o.rivals) for o in right])}; other findings whose hidden effect was a rival "
+                     f"{rate([any(r in o.truth for r in o.rivals) for o in told if not o.top1])}")
     lines.append(f"outside-library cases answered unexplained: "
                  f"{rate([o.verdict == 'unexplained' for o in outcomes if o.kind == 'outside'])}; where detectable: "
                  f"{rate([o.verdict == 'unexplained' for o in outcomes if o.kind == 'outside' and o.seen])}")

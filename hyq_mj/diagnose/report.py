@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 
 from hyq_mj.diagnose.candidates import Candidate
 from hyq_mj.diagnose.run import HOLD_WEAK, Diagnosis, holds_still, identifiable
-from hyq_mj.diagnose.select import Score, significant
+from hyq_mj.diagnose.select import RIVAL, Score, rivals, significant
 
 EQUATIONS = {
     "friction": "torque balance", "payload_mass": "torque balance", "valve_overlap": "chamber continuity",
@@ -112,8 +112,14 @@ def summary(d: Diagnosis, *, source: str) -> dict:
             "residual_left": _number(s.after / s.before) if s is not None else 1.0,
             "floors_left": _number(s.after / s.n) if s is not None else None,  # mean squared, noise-floor units
             "best_partial": s.fit.label if s is not None else None})
+    close = []
+    if d.verdict == "found" and d.selected is not None:
+        first = next((s for s in d.ranking if s.label == d.selected.label.split(" + ")[0]), None)
+        close = [{"label": r.label, "gain": _number(r.gain),
+                  "times_left": _number(r.after / first.after) if first.after > 0 else None}
+                 for r in rivals(d.ranking, d.selected, d.thresholds)] if first is not None else []
     obs = d.replay.observations
-    return {"verdict": d.verdict, "effects": effects, "candidates": cands,
+    return {"verdict": d.verdict, "effects": effects, "candidates": cands, "rivals": close,
             "noise_floor": {n: float(v) for n, v in zip(obs.names, obs.sigma)},
             "unexplained": unexplained, "recording": source, "elapsed_s": round(d.elapsed_s, 3),
             "angles_only": d.angles_only, "holds_still": holds_still(d.recording), "identifiable": identifiable(d),
@@ -130,6 +136,12 @@ def sentence(d: Diagnosis, data: dict) -> str:
             parts.append(f"{e['label']} ({p})")
         names = dict.fromkeys(e["label"].split("[")[0] for e in data["effects"])
         caveats = "".join(f" This recording identifies {n} weakly: {weak[n]}." for n in names if n in weak)
+        close = data.get("rivals") or []
+        if close:
+            alone = ", ".join(f"{r['label']} (removes {100 * r['gain']:.0f} %)" for r in close)
+            caveats += (f" Alone, {alone} would explain nearly as much (leaving at most {RIVAL:g} times what "
+                        f"{data['effects'][0]['label']} leaves): this recording tells {'them' if len(close) > 1 else 'it'} "
+                        "from the named effect only weakly.")
         return (f"The model lacks {' and '.join(parts)}: adding it removes {100 * data['effects'][0]['gain']:.0f} % "
                 "of the held-out residual." + caveats)
     if data["verdict"] == "none":

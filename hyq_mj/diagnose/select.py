@@ -184,6 +184,25 @@ def first_finding(scores: Sequence[Score], thresholds: Thresholds) -> Score | No
     return next((s for s in scores if significant(s, thresholds)), scores[0] if scores else None)
 
 
+RIVAL = 2.0
+"""A single fit that is a finding too and leaves at most this many times the held-out residual that the named first
+effect leaves alone is its rival (``rivals``). Chosen before the fresh run 3600-3699: on the tuning cases' right
+first findings, 18 of 145 had a rival at 2 (10 at 1.5, 30 at 3)."""
+
+
+def rivals(scores: Sequence[Score], final: Score, thresholds: Thresholds, *, factor: float = RIVAL) -> list[Score]:
+    """The single fits of ``scores`` (ranked) other than the effects of ``final`` that are findings themselves
+    (``significant``) and leave at most ``factor`` times the held-out residual that ``final``'s first effect leaves
+    alone: explanations the recording tells from the named one only weakly (on a hold a payload and a knee friction
+    both take up the load the loop holds). Empty where the first effect has no single score among ``scores``."""
+    named = final.label.split(" + ")
+    first = next((s for s in scores if s.label == named[0]), None)
+    if first is None:
+        return []
+    return [s for s in scores if " + " not in s.label and s.label not in named and significant(s, thresholds)
+            and s.after <= factor * first.after]
+
+
 def explains(s: Score, thresholds: Thresholds) -> bool:
     """The fit leaves little of the nominal residual (at most ``thresholds.leftover_for`` it), or a residual near
     the noise floor; and in either case no more than ``thresholds.ceiling`` times the floor."""
