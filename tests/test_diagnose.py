@@ -85,6 +85,11 @@ def test_clean_recording_is_none() -> None:
     d = diagnose(_recording(()), options=FAST)
     assert d.verdict == "none"
     assert d.effects == ()
+    # the final model of a none is the nominal one: its predictions and NRMSE are the nominal model's, not those of
+    # the best fit the verdict turned down
+    assert d.selected is not None and d.selected.fit.effects
+    np.testing.assert_array_equal(d.predicted[1], d.predicted[0])
+    assert d.nrmse(1) == d.nrmse(0)
 
 
 @pytest.mark.slow

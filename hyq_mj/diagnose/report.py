@@ -181,7 +181,9 @@ def _overlays(d: Diagnosis) -> Figure:
             unit = 1.0 if names[c].startswith("q") else 1e-5
             ax.plot(t, d.held.observed[k, :, c] * unit, "k", lw=1, label="measured")
             ax.plot(t, d.predicted[0, k, :, c] * unit, "C3", lw=1, label="nominal")
-            ax.plot(t, d.predicted[1, k, :, c] * unit, "C0--", lw=1, label="with the effects found")
+            if d.verdict != "none":  # a none's final model is the nominal one
+                ax.plot(t, d.predicted[1, k, :, c] * unit, "C0--", lw=1, label=(
+                    "with the effects found" if d.verdict == "found" else "with the best candidate (partial)"))
             ax.set_ylabel(f"{names[c]} ({'rad' if unit == 1.0 else 'bar'})", fontsize=7)
             ax.tick_params(labelsize=6)
     axes[0, 0].legend(fontsize=6)
@@ -194,7 +196,9 @@ def _residual_map(d: Diagnosis) -> Figure:
     names = d.replay.observations.names
     fig = Figure(figsize=(9, 3))
     axes = fig.subplots(1, 2)
-    for ax, which, title in zip(axes, (0, 1), ("nominal model", "with the effects found")):
+    after = {"found": "with the effects found", "none": "no effect found: the nominal model"}.get(
+        d.verdict, "with the best candidate (partial)")
+    for ax, which, title in zip(axes, (0, 1), ("nominal model", after)):
         r2 = d.held.residuals(d.predicted[which][None])[0] ** 2
         image = np.log10(np.maximum(r2.mean(axis=1).T, 1e-3))
         shown = ax.imshow(image, aspect="auto", vmin=0.0, vmax=max(1.0, float(image.max())), cmap="magma")

@@ -124,7 +124,9 @@ class Diagnosis:
       ranking: the fitted candidates' scores, best first.
       selected: the final model's score (one effect or a pair), or None.
       verdict: ``"found"``, ``"none"`` or ``"unexplained"``.
-      predicted: (2, K, n, C) the held-out windows predicted by the nominal and the final model.
+      predicted: (2, K, n, C) the held-out windows predicted by the nominal and the final model (where the verdict
+        is ``none``, the nominal model again: a fit the verdict turned down is not the model; where it is
+        ``unexplained``, the best partial one).
       elapsed_s: wall time, s.
       pairs: the pairs forward selection judged, in the order tried.
       thresholds: the thresholds the verdict was reached with.
@@ -333,8 +335,8 @@ def diagnose(recording: Recording, *, options: Options = Options(),
         if best_pair is not None and accept_pair(final, best_pair, options.thresholds):
             final = best_pair
     answer = verdict(best, final, options.thresholds)
-    model = final.fit.effects if final is not None else ()
-    own = (held_of[final.fit.label] if final.fit.label in held_of else held.restarted(model)) if model else held
+    model = final.fit.effects if final is not None and answer != "none" else ()  # a none keeps the nominal model
+    own = (held_of[final.fit.label] if final.fit.label in held_of else held.restarted(model)) if model else held0
     predicted = np.concatenate([held0.predict([()]), own.predict([model])])
     return Diagnosis(recording=recording, replay=base, train=train, held=held, tried=tried, ranking=tuple(scores),
                      selected=final, verdict=answer, predicted=predicted, elapsed_s=time.perf_counter() - t0,
