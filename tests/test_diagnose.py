@@ -469,9 +469,11 @@ def test_a_finding_names_the_single_fits_that_explain_nearly_as_much_as_its_riva
     assert [s.label for s in rivals(ranked, pair, t)] == ["bulk_modulus"]  # the pair's partner is named
     assert rivals([payload, bulk], friction, t) == []  # the first effect's own single score is not there
     assert rivals(ranked, friction, t, factor=1.0) == []
-    data = {"verdict": "found", "identifiable": {}, "rivals": [{"label": "payload_mass", "gain": 0.88}],
+    data = {"verdict": "found", "identifiable": {}, "rivals": [{"label": "payload_mass", "gain": 0.88,
+                                                                 "times_left": 1.5}],
             "effects": [{"name": "friction", "label": "friction[knee]", "gain": 0.94,
                          "parameters": {"coulomb": {"value": 40.0, "std": 2.0, "unit": "N"}}}]}
     said = sentence(_types.SimpleNamespace(), data)
-    assert "payload_mass (removes 88 %)" in said and "only weakly" in said
-    assert "nearly as much" not in sentence(_types.SimpleNamespace(), dict(data, rivals=[]))
+    assert "payload_mass alone removes 88 % and leaves 1.5 times what friction[knee] alone leaves" in said
+    assert "only weakly" in said and "adding it removes 94 %" in said
+    assert "only weakly" not in sentence(_types.SimpleNamespace(), dict(data, rivals=[]))

@@ -136,14 +136,13 @@ def sentence(d: Diagnosis, data: dict) -> str:
             parts.append(f"{e['label']} ({p})")
         names = dict.fromkeys(e["label"].split("[")[0] for e in data["effects"])
         caveats = "".join(f" This recording identifies {n} weakly: {weak[n]}." for n in names if n in weak)
-        close = data.get("rivals") or []
-        if close:
-            alone = ", ".join(f"{r['label']} (removes {100 * r['gain']:.0f} %)" for r in close)
-            caveats += (f" Alone, {alone} would explain nearly as much (leaving at most {RIVAL:g} times what "
-                        f"{data['effects'][0]['label']} leaves): this recording tells {'them' if len(close) > 1 else 'it'} "
-                        "from the named effect only weakly.")
-        return (f"The model lacks {' and '.join(parts)}: adding it removes {100 * data['effects'][0]['gain']:.0f} % "
-                "of the held-out residual." + caveats)
+        first = data["effects"][0]["label"]
+        for r in data.get("rivals") or []:
+            times = f"{r['times_left']:.2g} times" if r.get("times_left") is not None else f"at most {RIVAL:g} times"
+            caveats += (f" A fit of {r['label']} alone removes {100 * r['gain']:.0f} % and leaves {times} what "
+                        f"{first} alone leaves: this recording tells the two apart only weakly.")
+        return (f"The model lacks {' and '.join(parts)}: adding {'them' if len(parts) > 1 else 'it'} removes "
+                f"{100 * data['effects'][0]['gain']:.0f} % of the held-out residual." + caveats)
     if data["verdict"] == "none":
         hidden = sorted(n for n in weak if n in HOLD_WEAK)  # weak for the hold, not for want of pressures
         still = (f" The leg held still, so {', '.join(hidden)} would barely change this recording: the verdict does "
