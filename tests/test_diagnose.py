@@ -477,3 +477,27 @@ def test_a_finding_names_the_single_fits_that_explain_nearly_as_much_as_its_riva
     assert "payload_mass alone removes 88 % and leaves 1.5 times what friction[knee] alone leaves" in said
     assert "only weakly" in said and "adding it removes 94 %" in said
     assert "only weakly" not in sentence(_types.SimpleNamespace(), dict(data, rivals=[]))
+
+
+def test_forward_selection_starts_from_a_partial_best_only_where_the_residual_is_large() -> None:
+    # a best single fit that is not a finding starts a pair search only where it removes at least PARTIAL[0] of a
+    # nominal residual above PARTIAL[1] noise units: never on a recording a well-modelled leg could have made
+    from hyq_mj.diagnose.fit import Fit
+    from hyq_mj.diagnose.run import PARTIAL, looks_further
+    from hyq_mj.diagnose.select import Score
+    from hyq_mj.blind.score import WELL_MODELLED
+
+    c = {x.label: x for x in candidates()}["payload_mass"]
+    f = Fit(candidates=(c,), values=(c.null.copy(),), std=(np.zeros_like(c.null),), effects=(), cost=(1.0, 1.0),
+            evaluations=0, elapsed_s=0.0, status="")
+
+    def judged(per_scalar: float, gain: float) -> Score:
+        n = 1000
+        return Score(fit=f, before=per_scalar * n, after=(1.0 - gain) * per_scalar * n, n=n,
+                     per_channel=np.zeros((1, 2)), per_window=np.zeros((1, 2)))
+
+    assert PARTIAL[1] >= 2 * max(WELL_MODELLED.values())
+    assert looks_further(judged(2 * PARTIAL[1], 0.3))
+    assert not looks_further(judged(0.9 * PARTIAL[1], 0.3))  # the residual a well-modelled leg can leave
+    assert not looks_further(judged(2 * PARTIAL[1], 0.9 * PARTIAL[0]))  # removes too little
+    assert not looks_further(judged(2 * PARTIAL[1], -0.1))

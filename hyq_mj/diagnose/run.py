@@ -10,7 +10,8 @@
    payload's refit is then scanned (``diagnose.scan``: they trade with the start states beyond the first order the
    refit sees).
 4. Forward selection: a second screen with the best effect in every row, the best ``pair_top`` partners fitted
-   with it; a pair is kept by ``select.accept_pair``.
+   with it; a pair is kept by ``select.accept_pair``. It starts from the best effect where that is a finding, or
+   where it removes part of a large residual (``looks_further``).
 5. ``select.verdict``.
 
 The fits of each stage run side by side (``diagnose.lockstep``: their rollouts are one engine batch) and every
@@ -298,7 +299,7 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     best = first_finding(scores, options.thresholds)
     final = best
     pairs: list[Score] = []
-    if best is not None and significant(best, options.thresholds) and options.pair_top > 0:
+    if best is not None and options.pair_top > 0 and (significant(best, options.thresholds) or looks_further(best)):
         first = best.fit
         own = starts.get(first.label, train)
         others = [c for c in cands if not set(c.keys) & set(first.candidates[0].keys)]
@@ -341,6 +342,20 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     return Diagnosis(recording=recording, replay=base, train=train, held=held, tried=tried, ranking=tuple(scores),
                      selected=final, verdict=answer, predicted=predicted, elapsed_s=time.perf_counter() - t0,
                      pairs=tuple(pairs), thresholds=options.thresholds)
+
+
+PARTIAL = (0.2, 2400.0)
+"""``looks_further``: the least held-out gain of the best single fit, and the least mean squared residual the nominal
+model leaves (noise-floor units), for forward selection to start from a best single fit that is not a finding. The
+residual is twice the most a well-modelled leg's recording left on the blind benchmark's 60 ``none`` tuning cases
+(1,181, on steps: ``blind.score.WELL_MODELLED``), so that no such recording starts a pair search this way."""
+
+
+def looks_further(best: Score) -> bool:
+    """Whether forward selection starts from ``best`` (ranked first, not a finding): it is significant, removes at
+    least ``PARTIAL[0]`` of a nominal residual that is large (``PARTIAL[1]``). Two hidden effects can each remove too
+    little alone to be a finding while the pair removes most of it."""
+    return best.score > 0 and best.gain >= PARTIAL[0] and best.before / best.n > PARTIAL[1]
 
 
 def restarted_screen(windows: Windowset, cands: Sequence[Candidate], first: tuple[Candidate, np.ndarray], *,
