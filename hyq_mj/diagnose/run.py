@@ -352,8 +352,8 @@ residual is twice the most a well-modelled leg's recording left on the blind ben
 
 
 def looks_further(best: Score) -> bool:
-    """Whether forward selection starts from ``best`` (ranked first, not a finding): it is significant, removes at
-    least ``PARTIAL[0]`` of a nominal residual that is large (``PARTIAL[1]``). Two hidden effects can each remove too
+    """Whether forward selection starts from ``best`` (ranked first, not a finding): its score is positive and it
+    removes at least ``PARTIAL[0]`` of a nominal residual that is large (above ``PARTIAL[1]``). Two hidden effects can each remove too
     little alone to be a finding while the pair removes most of it."""
     return best.score > 0 and best.gain >= PARTIAL[0] and best.before / best.n > PARTIAL[1]
 
