@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 
 from hyq_mj.diagnose.candidates import Candidate
 from hyq_mj.diagnose.run import HOLD_WEAK, Diagnosis, holds_still, identifiable
-from hyq_mj.diagnose.select import RIVAL, Score, rivals, significant
+from hyq_mj.diagnose.select import RIVAL, Score, alone, rivals, significant
 
 EQUATIONS = {
     "friction": "torque balance", "payload_mass": "torque balance", "valve_overlap": "chamber continuity",
@@ -114,7 +114,7 @@ def summary(d: Diagnosis, *, source: str) -> dict:
             "best_partial": s.fit.label if s is not None else None})
     close = []
     if d.verdict == "found" and d.selected is not None:
-        first = next((s for s in d.ranking if s.label == d.selected.label.split(" + ")[0]), None)
+        first = alone(d.ranking, d.selected)
         close = [{"label": r.label, "gain": _number(r.gain),
                   "times_left": _number(r.after / first.after) if first.after > 0 else None}
                  for r in rivals(d.ranking, d.selected, d.thresholds)] if first is not None else []

@@ -337,8 +337,12 @@ def diagnose(recording: Recording, *, options: Options = Options(),
             final = best_pair
     answer = verdict(best, final, options.thresholds)
     model = final.fit.effects if final is not None and answer != "none" else ()  # a none keeps the nominal model
-    own = (held_of[final.fit.label] if final.fit.label in held_of else held.restarted(model)) if model else held0
-    predicted = np.concatenate([held0.predict([()]), own.predict([model])])
+    nominal = held0.predict([()])
+    if model:
+        own = held_of[final.fit.label] if final.fit.label in held_of else held.restarted(model)
+        predicted = np.concatenate([nominal, own.predict([model])])
+    else:  # the final model is the nominal one: its prediction is the first
+        predicted = np.concatenate([nominal, nominal])
     return Diagnosis(recording=recording, replay=base, train=train, held=held, tried=tried, ranking=tuple(scores),
                      selected=final, verdict=answer, predicted=predicted, elapsed_s=time.perf_counter() - t0,
                      pairs=tuple(pairs), thresholds=options.thresholds)

@@ -190,13 +190,18 @@ effect leaves alone is its rival (``rivals``). Chosen before the fresh run 3600-
 first findings, 18 of 145 had a rival at 2 (10 at 1.5, 30 at 3)."""
 
 
+def alone(scores: Sequence[Score], final: Score) -> Score | None:
+    """The single fit of ``final``'s first effect among ``scores``, or None."""
+    return next((s for s in scores if s.label == final.label.split(" + ")[0]), None)
+
+
 def rivals(scores: Sequence[Score], final: Score, thresholds: Thresholds, *, factor: float = RIVAL) -> list[Score]:
     """The single fits of ``scores`` (ranked) other than the effects of ``final`` that are findings themselves
     (``significant``) and leave at most ``factor`` times the held-out residual that ``final``'s first effect leaves
     alone: explanations the recording tells from the named one only weakly (on a hold a payload and a knee friction
     both take up the load the loop holds). Empty where the first effect has no single score among ``scores``."""
     named = final.label.split(" + ")
-    first = next((s for s in scores if s.label == named[0]), None)
+    first = alone(scores, final)
     if first is None:
         return []
     return [s for s in scores if " + " not in s.label and s.label not in named and significant(s, thresholds)
