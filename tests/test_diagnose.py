@@ -501,3 +501,84 @@ def test_forward_selection_starts_from_a_partial_best_only_where_the_residual_is
     assert not looks_further(judged(0.9 * PARTIAL[1], 0.3))  # the residual a well-modelled leg can leave
     assert not looks_further(judged(2 * PARTIAL[1], 0.9 * PARTIAL[0]))  # removes too little
     assert not looks_further(judged(2 * PARTIAL[1], -0.1))
+
+
+def test_a_hold_names_none_of_what_it_cannot_attribute() -> None:
+    # on a hold the HOLD_WEAK candidates are not findings: a finding ranked below one is named instead, a residual
+    # only one of them removes is unexplained (not none), and a recording with motion names them as before
+    import types as _types
+
+    from hyq_mj.diagnose.fit import Fit
+    from hyq_mj.diagnose.report import sentence
+    from hyq_mj.diagnose.run import HOLD_WEAK, unattributable
+    from hyq_mj.diagnose.select import Score, Thresholds, finding, first_finding, verdict
+
+    by = {c.label: c for c in candidates()}
+
+    def judged(label: str, after: float) -> Score:
+        c = by[label]
+        f = Fit(candidates=(c,), values=(c.null.copy(),), std=(np.zeros_like(c.null),), effects=(), cost=(1.0, 1.0),
+                evaluations=0, elapsed_s=0.0, status="")
+        return Score(fit=f, before=1000.0, after=after, n=1000, per_channel=np.zeros((1, 2)),
+                     per_window=np.zeros((1, 2)))
+
+    t = Thresholds()
+    overlap, leak = judged("valve_overlap[knee]", 300.0), judged("external_leakage[knee A]", 320.0)
+    small = judged("friction[knee]", 990.0)  # significant (score > 0) but removes 1 %: no finding
+    weak = frozenset(HOLD_WEAK)
+    assert finding(overlap, t) and not finding(overlap, t, weak) and finding(leak, t, weak)
+    assert first_finding([overlap, leak], t, weak) is leak and first_finding([overlap, leak], t) is overlap
+    assert verdict(leak, leak, t, weak) == "found"
+    assert first_finding([small, overlap], t, weak) is overlap  # the structure it removes is not overlooked
+    assert verdict(overlap, overlap, t) == "found" and verdict(overlap, overlap, t, weak) == "unexplained"
+    assert verdict(small, small, t, weak) == "none"
+    t_ = np.arange(2000) * 1e-3
+    hold = _types.SimpleNamespace(q=np.column_stack([0.3 + 0.004 * np.sin(9 * t_), -0.8 + 0 * t_]))
+    steps = _types.SimpleNamespace(q=hold.q + np.column_stack([np.zeros_like(t_), 0.2 * (t_ > 1.0)]))
+    assert unattributable(hold) == weak and unattributable(steps) == frozenset()
+    said = sentence(None, {"verdict": "unexplained", "unexplained": [
+        {"windows": [[0.0, 0.5]], "channels": ["q_knee"], "best_partial": "valve_overlap[knee]", "residual_left": 0.3,
+         "floors_left": 2.0, "unattributed": {"label": "valve_overlap[knee]", "gain": 0.7,
+                                              "why": HOLD_WEAK["valve_overlap"]}}]})
+    assert "cannot attribute" in said and "removes 70 %" in said and "held still" in said and "play" in said
+
+
+def test_calibration_applies_the_hold_rule_to_stored_cases() -> None:
+    from hyq_mj.blind.calibrate import rederive, weak
+    from hyq_mj.diagnose.run import HOLD_WEAK
+    from hyq_mj.diagnose.select import Thresholds
+
+    def s(score, before, floor):
+        return {"score": score, "before": before, "floor": floor}
+
+    assert weak({"excitation": "hold"}) == frozenset(HOLD_WEAK) == weak({"excitation": "walk", "holds_still": True})
+    assert weak({"excitation": "hold", "holds_still": False}) == frozenset() == weak({"excitation": "steps"})
+    scores = {"valve_overlap[knee]": s(900.0, 10.0, 3.0), "external_leakage[knee A]": s(800.0, 10.0, 3.2),
+              "external_leakage[knee A] + bulk_modulus": s(950.0, 10.0, 1.0)}
+    case = {"kind": "one", "truth": ["external_leakage[knee A]"], "scores": scores,
+            "ranking": ["valve_overlap[knee]", "external_leakage[knee A]"]}
+    t = Thresholds()
+    assert rederive(dict(case, excitation="walk"), t) == ("found", ("valve_overlap[knee]",))
+    # on a hold the leak is named, and the bulk modulus is not added beside it
+    assert rederive(dict(case, excitation="hold"), t) == ("found", ("external_leakage[knee A]",))
+    alone = dict(case, excitation="hold", scores={"valve_overlap[knee]": scores["valve_overlap[knee]"]},
+                 ranking=["valve_overlap[knee]"])
+    assert rederive(alone, t) == ("unexplained", ())
+
+
+@pytest.mark.slow  # end to end: 9 s
+def test_a_valves_play_on_a_hold_is_unexplained_not_an_overlap() -> None:
+    # blind case 2725's recording (a hold, a play of 0.087 outside the library): the overlap fitted to it removes
+    # 57 % of the held-out residual, which before was named a knee overlap
+    from hyq_mj.blind.cases import case
+    from hyq_mj.diagnose.report import sentence, summary
+
+    rec = synthesise(case(2725).synthesis)
+    d = diagnose(rec, options=Options(names=("valve_overlap", "friction", "external_leakage"), fit_top=3,
+                                      refine_top=1, pair_top=1))
+    assert d.verdict == "unexplained" and d.effects == ()
+    assert d.selected is not None and d.selected.label == "valve_overlap[knee]" and d.selected.gain > 0.4
+    data = summary(d, source="case 2725")
+    assert data["unexplained"][0]["unattributed"]["label"] == "valve_overlap[knee]"
+    assert not any(c["finding"] for c in data["candidates"])
+    assert "cannot attribute" in sentence(d, data)

@@ -34,7 +34,8 @@ from typing import Iterable, Iterator, Sequence
 
 import numpy as np
 
-from hyq_mj.diagnose.select import Thresholds, accept_pair, first_finding, significant, verdict
+from hyq_mj.diagnose.run import HOLD_WEAK
+from hyq_mj.diagnose.select import Thresholds, accept_pair, finding, first_finding, name_of, significant, verdict
 
 REPORTED = 2700
 """Seeds from here on are the reported ones. Under the P loop, seeds 1000-1099 and each hundred from 2000 to 2399
@@ -186,12 +187,23 @@ def _scores(case: dict) -> tuple[list[_Stored], list[_Stored]]:
     return singles, pairs
 
 
-def _select(singles: list[_Stored], pairs: list[_Stored], thresholds: Thresholds
+def weak(case: dict) -> frozenset[str]:
+    """The candidates a stored case's diagnosis could not attribute (``diagnose.run.unattributable``): on a hold,
+    ``run.HOLD_WEAK``. Results stored before ``holds_still`` was recorded are taken for holds by their excitation
+    (``hold``; a leak that lets a hold sag past ``run.HOLD_SPAN`` makes the two differ)."""
+    still = case.get("holds_still")
+    still = case.get("excitation") == "hold" if still is None else still
+    return frozenset(HOLD_WEAK) if still else frozenset()
+
+
+def _select(singles: list[_Stored], pairs: list[_Stored], thresholds: Thresholds, weak: frozenset[str] = frozenset()
             ) -> tuple[_Stored | None, _Stored | None]:
     """A stored case's first finding (``select.first_finding``) and its final selection: its own best pair where
-    ``select.accept_pair`` takes it, else the finding itself."""
-    best = first_finding(singles, thresholds)
-    own = [q for q in pairs if best is not None and q.label.startswith(best.label + " + ")]
+    ``select.accept_pair`` takes it, else the finding itself (as ``diagnose.run.diagnose``: no pair from a first
+    effect of ``weak``, no partner of ``weak``)."""
+    best = first_finding(singles, thresholds, weak)
+    own = [q for q in pairs if best is not None and q.label.startswith(best.label + " + ")
+           and name_of(best.label) not in weak and q.label.split(" + ")[-1].split("[")[0] not in weak]
     return best, (own[0] if own and accept_pair(best, own[0], thresholds) else best)
 
 
@@ -199,8 +211,9 @@ def rederive(case: dict, thresholds: Thresholds, *, parsed: tuple[list[_Stored],
              ) -> tuple[str, tuple[str, ...]]:
     """The verdict and the named labels of one stored case under ``thresholds`` (``parsed``: its ``_scores``,
     where already read)."""
-    best, final = _select(*(_scores(case) if parsed is None else parsed), thresholds)
-    answer = verdict(best, final, thresholds)
+    cannot = weak(case)
+    best, final = _select(*(_scores(case) if parsed is None else parsed), thresholds, cannot)
+    answer = verdict(best, final, thresholds, cannot)
     return answer, (tuple(final.label.split(" + ")) if answer == "found" and final is not None else ())
 
 
@@ -253,13 +266,14 @@ def _selections(cases: Sequence[dict], parsed: Sequence[tuple[list[_Stored], lis
     out.update({k: np.zeros(n) for k in ("after_n", "ratio", "before_n", "wrong", "named")})
     labels: list[str] = [""] * n
     for i, (c, (singles, pairs)) in enumerate(zip(cases, parsed)):
-        best, final = _select(singles, pairs, t)
+        cannot = weak(c)
+        best, final = _select(singles, pairs, t, cannot)
         if best is None:
             continue
         found = final.label.split(" + ")
         labels[i] = final.label
         out["has"][i] = True
-        out["sig_best"][i], out["sig_final"][i] = significant(best, t), significant(final, t)
+        out["sig_best"][i], out["sig_final"][i] = significant(best, t), finding(final, t, cannot)
         out["after_n"][i] = final.after / final.n
         out["ratio"][i] = final.after / final.before if final.before > 0 else math.inf
         out["before_n"][i] = best.before / best.n

@@ -8,7 +8,7 @@ import types
 import numpy as np
 
 from hyq_mj.blind.cases import Case
-from hyq_mj.diagnose.run import Diagnosis
+from hyq_mj.diagnose.run import Diagnosis, holds_still
 from hyq_mj.diagnose.select import rivals
 
 
@@ -59,6 +59,9 @@ class Outcome:
         field were all made under ``p``).
       rivals: for a finding, the single fits that explain nearly as much as its first effect
         (``diagnose.select.rivals``); None where the run did not record them (before 2026-12-24).
+      holds_still: whether the diagnosis took the recording for a hold (``diagnose.run.holds_still``: on a hold it
+        names none of ``run.HOLD_WEAK``); None where the run did not record it (runs made before the
+        field).
     """
 
     seed: int
@@ -81,6 +84,7 @@ class Outcome:
     alone: dict[str, float] = dataclasses.field(default_factory=dict)
     controller: str = "p"
     rivals: tuple[str, ...] | None = None
+    holds_still: bool | None = None
 
     @property
     def seen(self) -> bool:
@@ -149,7 +153,8 @@ def judge(case: Case, d: Diagnosis, *, detectability: float = float("nan"),
                    nrmse_before=float(np.mean(list(before.values()))), nrmse_after=float(np.mean(list(after.values()))),
                    elapsed_s=d.elapsed_s, scores=scores, detectability=detectability,
                    excitation=case.synthesis.excitation, spreads=spreads,
-                   alone=dict(alone or {}), controller=case.synthesis.controller, rivals=close)
+                   alone=dict(alone or {}), controller=case.synthesis.controller, rivals=close,
+                   holds_still=holds_still(d.recording))
 
 
 def failed(case: Case, error: Exception, elapsed_s: float, *, detectability: float = float("nan"),

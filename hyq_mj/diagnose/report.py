@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 
 from hyq_mj.diagnose.candidates import Candidate
 from hyq_mj.diagnose.run import HOLD_WEAK, Diagnosis, holds_still, identifiable
-from hyq_mj.diagnose.select import RIVAL, Score, alone, rivals, significant
+from hyq_mj.diagnose.select import RIVAL, Score, alone, finding, name_of, rivals, significant
 
 EQUATIONS = {
     "friction": "torque balance", "payload_mass": "torque balance", "valve_overlap": "chamber continuity",
@@ -75,6 +75,7 @@ def _parameters(c: Candidate, values: np.ndarray, std: np.ndarray) -> dict:
 def summary(d: Diagnosis, *, source: str) -> dict:
     """``diagnosis.json``'s content."""
     before, after = d.nrmse(0), d.nrmse(1)
+    still = holds_still(d.recording)
     effects = []
     if d.verdict == "found" and d.selected is not None:
         s = d.selected
@@ -91,7 +92,7 @@ def summary(d: Diagnosis, *, source: str) -> dict:
         if t.score is not None:
             entry.update(score=_number(t.score.score), gain=_number(t.score.gain),
                          minimum=d.thresholds.minimum_for(t.candidate.label),
-                         finding=bool(significant(t.score, d.thresholds)),
+                         finding=bool(finding(t.score, d.thresholds, d.weak)),
                          parameters=_parameters(t.candidate, t.score.fit.values[0], t.score.fit.std[0]))
         cands.append(entry)
     cands.sort(key=lambda e: (e["score"] is None, -(e["score"] or 0.0), -e["screen"]))
@@ -111,7 +112,11 @@ def summary(d: Diagnosis, *, source: str) -> dict:
             "equations": sorted({EQUATIONS[c.name] for c in s.fit.candidates}) if s is not None else [],
             "residual_left": _number(s.after / s.before) if s is not None else 1.0,
             "floors_left": _number(s.after / s.n) if s is not None else None,  # mean squared, noise-floor units
-            "best_partial": s.fit.label if s is not None else None})
+            "best_partial": s.fit.label if s is not None else None,
+            # a significant fit of a candidate this recording cannot attribute (on a hold: ``run.HOLD_WEAK``)
+            "unattributed": ({"label": s.fit.label, "gain": _number(s.gain), "why": HOLD_WEAK.get(name_of(s.label))}
+                             if s is not None and name_of(s.label) in d.weak and significant(s, d.thresholds)
+                             else None)})
     close = []
     if d.verdict == "found" and d.selected is not None:
         first = alone(d.ranking, d.selected)
@@ -122,7 +127,7 @@ def summary(d: Diagnosis, *, source: str) -> dict:
     return {"verdict": d.verdict, "effects": effects, "candidates": cands, "rivals": close,
             "noise_floor": {n: float(v) for n, v in zip(obs.names, obs.sigma)},
             "unexplained": unexplained, "recording": source, "elapsed_s": round(d.elapsed_s, 3),
-            "angles_only": d.angles_only, "holds_still": holds_still(d.recording), "identifiable": identifiable(d),
+            "angles_only": d.angles_only, "holds_still": still, "identifiable": identifiable(d, still=still),
             "held_out_windows": int(len(d.held)), "training_windows": int(len(d.train))}
 
 
@@ -151,6 +156,12 @@ def sentence(d: Diagnosis, data: dict) -> str:
         return ("No candidate effect removes enough of the held-out residual: the model agrees with the recording."
                 + still)
     u = data["unexplained"][0]
+    if u.get("unattributed"):
+        w = u["unattributed"]
+        why = f": {w['why']}" if w.get("why") else ""
+        return (f"Structure remains that this recording cannot attribute: a fit of {w['label']} removes "
+                f"{100 * w['gain']:.0f} % of the held-out residual, but the leg held still{why}. A recording with "
+                "motion (steps or a chirp) would tell.")
     left = f", {u['floors_left']:.3g} times the noise floor" if u.get("floors_left") is not None else ""
     partial = f" (the best candidate, {u['best_partial']}, leaves {100 * u['residual_left']:.0f} %{left})" \
         if u["best_partial"] else ""

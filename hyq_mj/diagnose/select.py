@@ -15,14 +15,16 @@ parameters over ``n`` residual scalars:
 - the verdict: ``none`` when no candidate reaches it and the nominal residual is not far above the noise floor;
   ``found`` when the first finding of the ranking (or a pair, by forward selection) leaves less than
   ``Thresholds.leftover`` of the residual that was there (or the residual is back near the noise floor);
-  ``unexplained`` otherwise: structure is there, the candidates remove only part of it.
+  ``unexplained`` otherwise: structure is there, the candidates remove only part of it;
+- a candidate the recording cannot attribute (``weak``: on a hold, ``run.HOLD_WEAK``) is never a finding: where it
+  is the only one significant, its structure is ``unexplained``, not named.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Sequence
+from typing import Collection, Sequence
 
 import numpy as np
 
@@ -96,8 +98,7 @@ class Thresholds:
 
     def minimum_for(self, label: str) -> float:
         """The least gain for the fit labelled ``label`` (``name[joint]``; a pair's by its first effect)."""
-        name = label.split(" + ")[0].split("[")[0]
-        return dict(self.stricter).get(name, self.minimum)
+        return dict(self.stricter).get(name_of(label), self.minimum)
 
     def pair_for(self, partner: str) -> float:
         """The least further gain for a second effect labelled ``partner``: ``pair``, or that candidate's own
@@ -178,10 +179,23 @@ def significant(s: Score, thresholds: Thresholds) -> bool:
     return s.score > 0 and s.gain >= thresholds.minimum_for(s.label)
 
 
-def first_finding(scores: Sequence[Score], thresholds: Thresholds) -> Score | None:
-    """The first of ``scores`` (ranked) that is a finding, else the first, else None: a candidate held to a
-    stricter minimum does not hide a finding ranked below it."""
-    return next((s for s in scores if significant(s, thresholds)), scores[0] if scores else None)
+def name_of(label: str) -> str:
+    """The effect name of a fit's label (``name[joint]``; a pair's by its first effect)."""
+    return label.split(" + ")[0].split("[")[0]
+
+
+def finding(s: Score, thresholds: Thresholds, weak: Collection[str] = ()) -> bool:
+    """``significant``, and its (first) effect not among ``weak``: the candidates the recording cannot attribute
+    (on a hold ``run.HOLD_WEAK``: a valve's play leaves what an overlap leaves, and its size is not fixed)."""
+    return significant(s, thresholds) and name_of(s.label) not in weak
+
+
+def first_finding(scores: Sequence[Score], thresholds: Thresholds, weak: Collection[str] = ()) -> Score | None:
+    """The first of ``scores`` (ranked) that is a ``finding``, else the first significant one (a candidate of
+    ``weak``: its structure is ``unexplained``), else the first, else None: a candidate held to a stricter minimum,
+    or one the recording cannot attribute, does not hide a finding ranked below it."""
+    return next((s for s in scores if finding(s, thresholds, weak)),
+                next((s for s in scores if significant(s, thresholds)), scores[0] if scores else None))
 
 
 RIVAL = 2.0
@@ -224,11 +238,13 @@ def accept_pair(single: Score, pair: Score, thresholds: Thresholds) -> bool:
     return pair.score > single.score and further >= thresholds.pair_for(pair.label.split(" + ")[-1])
 
 
-def verdict(best: Score | None, final: Score | None, thresholds: Thresholds) -> str:
-    """``found``, ``none`` or ``unexplained`` from the best single fit and the final selection (see the module)."""
+def verdict(best: Score | None, final: Score | None, thresholds: Thresholds, weak: Collection[str] = ()) -> str:
+    """``found``, ``none`` or ``unexplained`` from the best single fit and the final selection (see the module); a
+    final selection whose first effect is among ``weak`` (candidates the recording cannot attribute) is not
+    ``found``: where it is significant, the structure it removes is ``unexplained``."""
     if best is None:
         return "none"
-    if final is not None and significant(final, thresholds) and explains(final, thresholds):
+    if final is not None and finding(final, thresholds, weak) and explains(final, thresholds):
         return "found"
     if significant(best, thresholds) or best.before / best.n > thresholds.structure:
         return "unexplained"
