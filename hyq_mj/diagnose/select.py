@@ -36,7 +36,8 @@ class Thresholds:
     """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on the 270 tuning cases of the
     blind benchmark under the paper's lab loop (``benchmarks/blind/tuning-paper-*.json``: seeds 1100-1149 and
     2500-2699, and 700-719 ``none`` only; 60 ``none``, 21 outside, 189 with effects): every ``none`` case ``none``,
-    top-1 77 %, both effects 47 %, outside ``unexplained`` 57 %, 15 % of the names wrong. Under that loop the valve
+    top-1 77 %, both effects 47 %, outside ``unexplained`` 57 %, 15 % of the names wrong (with the hold rule,
+    ``finding``'s ``weak``, the same thresholds are chosen: top-1 76 %, both 47 %, outside 86 %, 11 % wrong). Under that loop the valve
     opens on the motions and a well-modelled leg's recordings leave at most 1,190 noise units to the nominal model
     (the P loop's, before: 2.4e4), so one table is left of the three:
 
