@@ -23,7 +23,7 @@ from hyq_mj.blind.cases import Truth, case
 from hyq_mj.blind.synth import synthesise
 from hyq_mj.diagnose import run as R
 from hyq_mj.diagnose.candidates import Candidate, candidates, model
-from hyq_mj.diagnose.select import accept_pair, first_finding, score, significant
+from hyq_mj.diagnose.select import accept_pair, finding, first_finding, score
 
 
 def _seeds(text: str) -> list[int]:
@@ -62,12 +62,12 @@ def main() -> None:
         found = [x.label for x in d.selected.fit.candidates] if d.verdict == "found" else []
         line = (f"seed {seed} {c.synthesis.excitation}: hidden {' + '.join(truth)}; "
                 f"{d.verdict} {' + '.join(found)}")
-        best = first_finding(d.ranking, d.thresholds)
+        best = first_finding(d.ranking, d.thresholds, d.weak)
         if set(found) == set(truth):
             tally["both"] += 1
             print(f"{line}: both ({time.perf_counter() - t0:.0f} s)", flush=True)
             continue
-        if best is None or not significant(best, d.thresholds):  # forward selection starts from a finding
+        if best is None or not finding(best, d.thresholds, d.weak):  # forward selection starts from a finding
             tally["no first"] += 1
             print(f"{line}: no single finding to pair with ({time.perf_counter() - t0:.0f} s)", flush=True)
             continue

@@ -511,7 +511,7 @@ def test_a_hold_names_none_of_what_it_cannot_attribute() -> None:
     from hyq_mj.diagnose.fit import Fit
     from hyq_mj.diagnose.report import sentence
     from hyq_mj.diagnose.run import HOLD_WEAK, unattributable
-    from hyq_mj.diagnose.select import Score, Thresholds, finding, first_finding, verdict
+    from hyq_mj.diagnose.select import Score, Thresholds, finding, first_finding, rivals, verdict
 
     by = {c.label: c for c in candidates()}
 
@@ -524,7 +524,7 @@ def test_a_hold_names_none_of_what_it_cannot_attribute() -> None:
 
     t = Thresholds()
     overlap, leak = judged("valve_overlap[knee]", 300.0), judged("external_leakage[knee A]", 320.0)
-    small = judged("friction[knee]", 990.0)  # significant (score > 0) but removes 1 %: no finding
+    small = judged("friction[knee]", 990.0)  # removes 1 %: not significant
     weak = frozenset(HOLD_WEAK)
     assert finding(overlap, t) and not finding(overlap, t, weak) and finding(leak, t, weak)
     assert first_finding([overlap, leak], t, weak) is leak and first_finding([overlap, leak], t) is overlap
@@ -532,6 +532,7 @@ def test_a_hold_names_none_of_what_it_cannot_attribute() -> None:
     assert first_finding([small, overlap], t, weak) is overlap  # the structure it removes is not overlooked
     assert verdict(overlap, overlap, t) == "found" and verdict(overlap, overlap, t, weak) == "unexplained"
     assert verdict(small, small, t, weak) == "none"
+    assert rivals([leak, overlap], leak, t) == [overlap] and rivals([leak, overlap], leak, t, weak=weak) == []
     t_ = np.arange(2000) * 1e-3
     hold = _types.SimpleNamespace(q=np.column_stack([0.3 + 0.004 * np.sin(9 * t_), -0.8 + 0 * t_]))
     steps = _types.SimpleNamespace(q=hold.q + np.column_stack([np.zeros_like(t_), 0.2 * (t_ > 1.0)]))

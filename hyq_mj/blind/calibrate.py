@@ -196,14 +196,14 @@ def weak(case: dict) -> frozenset[str]:
     return frozenset(HOLD_WEAK) if still else frozenset()
 
 
-def _select(singles: list[_Stored], pairs: list[_Stored], thresholds: Thresholds, weak: frozenset[str] = frozenset()
+def _select(singles: list[_Stored], pairs: list[_Stored], thresholds: Thresholds, cannot: frozenset[str] = frozenset()
             ) -> tuple[_Stored | None, _Stored | None]:
     """A stored case's first finding (``select.first_finding``) and its final selection: its own best pair where
     ``select.accept_pair`` takes it, else the finding itself (as ``diagnose.run.diagnose``: no pair from a first
-    effect of ``weak``, no partner of ``weak``)."""
-    best = first_finding(singles, thresholds, weak)
+    effect of ``cannot``, the candidates the case's recording cannot attribute, no partner of ``cannot``)."""
+    best = first_finding(singles, thresholds, cannot)
     own = [q for q in pairs if best is not None and q.label.startswith(best.label + " + ")
-           and name_of(best.label) not in weak and q.label.split(" + ")[-1].split("[")[0] not in weak]
+           and name_of(best.label) not in cannot and q.label.split(" + ")[-1].split("[")[0] not in cannot]
     return best, (own[0] if own and accept_pair(best, own[0], thresholds) else best)
 
 
@@ -258,8 +258,8 @@ def _key(t: Thresholds, r: Rates, none_rate: float, margins: tuple) -> tuple:
 def _selections(cases: Sequence[dict], parsed: Sequence[tuple[list[_Stored], list[_Stored]]], t: Thresholds
                 ) -> dict[str, np.ndarray]:
     """Per case (arrays of ``len(cases)``), what ``rederive`` reads of ``t`` before the verdict: whether there is a
-    first finding (``select.first_finding``), whether it and the final selection (its pair where
-    ``select.accept_pair`` takes it) are significant, the final's residual left (per scalar, and as a fraction of
+    first finding (``select.first_finding``), whether it is significant and the final selection (its pair where
+    ``select.accept_pair`` takes it) a ``select.finding`` (its first effect not one the case's hold leaves weak), the final's residual left (per scalar, and as a fraction of
     the nominal's), the best's nominal residual per scalar, and what naming the final's effects would score."""
     n = len(cases)
     out = {k: np.zeros(n, dtype=bool) for k in ("has", "sig_best", "sig_final", "right_first", "both")}

@@ -147,7 +147,7 @@ def judge(case: Case, d: Diagnosis, *, detectability: float = float("nan"),
                                    floor=s.after / s.n, before=s.before / s.n)
     for t in d.tried:
         scores.setdefault(t.candidate.label, {})["screen"] = t.screen
-    close = tuple(r.label for r in rivals(d.ranking, d.selected, d.thresholds)) if found else ()
+    close = tuple(r.label for r in rivals(d.ranking, d.selected, d.thresholds, weak=d.weak)) if found else ()
     return Outcome(seed=case.seed, kind=case.kind, truth=labels, verdict=d.verdict, found=found, ranking=ranking,
                    top1=top1, top3=top3, both=both, errors=errors,
                    nrmse_before=float(np.mean(list(before.values()))), nrmse_after=float(np.mean(list(after.values()))),

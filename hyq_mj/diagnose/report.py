@@ -122,7 +122,7 @@ def summary(d: Diagnosis, *, source: str) -> dict:
         first = alone(d.ranking, d.selected)
         close = [{"label": r.label, "gain": _number(r.gain),
                   "times_left": _number(r.after / first.after) if first.after > 0 else None}
-                 for r in rivals(d.ranking, d.selected, d.thresholds)] if first is not None else []
+                 for r in rivals(d.ranking, d.selected, d.thresholds, weak=d.weak)] if first is not None else []
     obs = d.replay.observations
     return {"verdict": d.verdict, "effects": effects, "candidates": cands, "rivals": close,
             "noise_floor": {n: float(v) for n, v in zip(obs.names, obs.sigma)},
