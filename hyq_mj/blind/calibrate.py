@@ -259,8 +259,9 @@ def _selections(cases: Sequence[dict], parsed: Sequence[tuple[list[_Stored], lis
                 ) -> dict[str, np.ndarray]:
     """Per case (arrays of ``len(cases)``), what ``rederive`` reads of ``t`` before the verdict: whether there is a
     first finding (``select.first_finding``), whether it is significant and the final selection (its pair where
-    ``select.accept_pair`` takes it) a ``select.finding`` (its first effect not one the case's hold leaves weak), the final's residual left (per scalar, and as a fraction of
-    the nominal's), the best's nominal residual per scalar, and what naming the final's effects would score."""
+    ``select.accept_pair`` takes it) a ``select.finding`` (its first effect not one the case's hold leaves weak),
+    the final's residual left (per scalar, and as a fraction of the nominal's), the best's nominal residual per
+    scalar, and what naming the final's effects would score."""
     n = len(cases)
     out = {k: np.zeros(n, dtype=bool) for k in ("has", "sig_best", "sig_final", "right_first", "both")}
     out.update({k: np.zeros(n) for k in ("after_n", "ratio", "before_n", "wrong", "named")})

@@ -38,8 +38,8 @@ class Thresholds:
     2500-2699, and 700-719 ``none`` only; 60 ``none``, 21 outside, 189 with effects): every ``none`` case ``none``,
     top-1 77 %, both effects 47 %, outside ``unexplained`` 57 %, 15 % of the names wrong (with the hold rule,
     ``finding``'s ``weak``, the same thresholds are chosen: top-1 76 %, both 47 %, outside 86 %, 11 % wrong).
-    Under that loop the valve opens on the motions and a well-modelled leg's recordings leave at most 1,190 noise units to the nominal model
-    (the P loop's, before: 2.4e4), so one table is left of the three:
+    Under that loop the valve opens on the motions and a well-modelled leg's recordings leave at most 1,190 noise
+    units to the nominal model (the P loop's, before: 2.4e4), so one table is left of the three:
 
     - ``stricter``: a candidate that removed much of a ``none`` case's residual (model-form: LuGre bristles
       resolved at the finer step, which the static friction law lacks) is held to just above its largest such gain
@@ -213,8 +213,8 @@ def alone(scores: Sequence[Score], final: Score) -> Score | None:
 def rivals(scores: Sequence[Score], final: Score, thresholds: Thresholds, *, factor: float = RIVAL,
            weak: Collection[str] = ()) -> list[Score]:
     """The single fits of ``scores`` (ranked) other than the effects of ``final`` that are findings themselves
-    (``finding``, with the candidates the recording cannot attribute, ``weak``, left out) and leave at most ``factor`` times the held-out residual that ``final``'s first effect leaves
-    alone: explanations the recording tells from the named one only weakly (on a hold a payload and a knee friction
+    (``finding``, with the candidates the recording cannot attribute, ``weak``, left out) and leave at most
+    ``factor`` times the held-out residual that ``final``'s first effect leaves alone: explanations the recording tells from the named one only weakly (on a hold a payload and a knee friction
     both take up the load the loop holds). Empty where the first effect has no single score among ``scores``."""
     named = final.label.split(" + ")
     first = alone(scores, final)
