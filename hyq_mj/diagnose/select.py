@@ -214,8 +214,9 @@ def rivals(scores: Sequence[Score], final: Score, thresholds: Thresholds, *, fac
            weak: Collection[str] = ()) -> list[Score]:
     """The single fits of ``scores`` (ranked) other than the effects of ``final`` that are findings themselves
     (``finding``, with the candidates the recording cannot attribute, ``weak``, left out) and leave at most
-    ``factor`` times the held-out residual that ``final``'s first effect leaves alone: explanations the recording tells from the named one only weakly (on a hold a payload and a knee friction
-    both take up the load the loop holds). Empty where the first effect has no single score among ``scores``."""
+    ``factor`` times the held-out residual that ``final``'s first effect leaves alone: explanations the recording
+    tells from the named one only weakly (on a hold a payload and a knee friction both take up the load the loop
+    holds). Empty where the first effect has no single score among ``scores``."""
     named = final.label.split(" + ")
     first = alone(scores, final)
     if first is None:
