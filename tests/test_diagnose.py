@@ -26,6 +26,19 @@ def _recording(effects, *, dead_time: float = 0.0):
                                 controller="p"))
 
 
+def _judged(labels: str | tuple[str, ...], after: float, *, before: float = 1000.0, n: int = 1000):
+    """A held-out ``select.Score`` of the candidates ``labels`` at their null values (no rollout): ``before`` and
+    ``after`` are the nominal's and the fit's S over ``n`` scalars."""
+    from hyq_mj.diagnose.fit import Fit
+    from hyq_mj.diagnose.select import Score
+
+    by = {c.label: c for c in candidates()}
+    cs = tuple(by[x] for x in ((labels,) if isinstance(labels, str) else labels))
+    f = Fit(candidates=cs, values=tuple(c.null.copy() for c in cs), std=tuple(np.zeros_like(c.null) for c in cs),
+            effects=(), cost=(1.0, 1.0), evaluations=0, elapsed_s=0.0, status="")
+    return Score(fit=f, before=before, after=after, n=n, per_channel=np.zeros((1, 2)), per_window=np.zeros((1, 2)))
+
+
 @pytest.fixture(scope="module")
 def leak():
     return diagnose(_recording((fx.ExternalLeakage(conductance=((0.0, 0.0), (LEAK, 0.0))),)), options=FAST)
@@ -338,22 +351,11 @@ def test_a_scan_grid_must_hold_the_fitted_value() -> None:
 def test_every_significant_fit_of_a_scanned_candidate_is_refined() -> None:
     # The best ``top`` first fits are refined, and below them only a single delay's or payload's fit whose held-out
     # score is positive: a payload ranked fourth on a hold is refitted and scanned, an insignificant one is not.
-    from hyq_mj.diagnose.fit import Fit
     from hyq_mj.diagnose.run import to_refine
-    from hyq_mj.diagnose.select import Score
 
-    by = {c.label: c for c in candidates()}
-
-    def judged(label: str, after: float) -> Score:
-        c = by[label]
-        f = Fit(candidates=(c,), values=(c.null.copy(),), std=(np.zeros_like(c.null),), effects=(), cost=(1.0, 1.0),
-                evaluations=0, elapsed_s=0.0, status="")
-        return Score(fit=f, before=1000.0, after=after, n=1000, per_channel=np.zeros((1, 2)),
-                     per_window=np.zeros((1, 2)))
-
-    first = [judged("friction[knee]", 50.0), judged("internal_leakage[knee]", 300.0),
-             judged("external_leakage[knee B]", 450.0), judged("payload_mass", 280.0),
-             judged("bulk_modulus", 500.0), judged("sensor_delay", 1100.0)]
+    first = [_judged("friction[knee]", 50.0), _judged("internal_leakage[knee]", 300.0),
+             _judged("external_leakage[knee B]", 450.0), _judged("payload_mass", 280.0),
+             _judged("bulk_modulus", 500.0), _judged("sensor_delay", 1100.0)]
     assert first[3].score > 0 > first[5].score
     assert [s.label for s in to_refine(first, 3)] == [
         "friction[knee]", "internal_leakage[knee]", "external_leakage[knee B]", "payload_mass"]
@@ -442,25 +444,15 @@ def test_a_finding_names_the_single_fits_that_explain_nearly_as_much_as_its_riva
     # not the named effects themselves, not pairs, not fits under their own minimum, and none past the factor
     import types as _types
 
-    from hyq_mj.diagnose.fit import Fit
     from hyq_mj.diagnose.report import sentence
-    from hyq_mj.diagnose.select import RIVAL, Score, Thresholds, rivals
+    from hyq_mj.diagnose.select import RIVAL, Thresholds, rivals
 
-    by = {c.label: c for c in candidates()}
-
-    def judged(labels: tuple[str, ...], after: float) -> Score:
-        cs = tuple(by[x] for x in labels)
-        f = Fit(candidates=cs, values=tuple(c.null.copy() for c in cs), std=tuple(np.zeros_like(c.null) for c in cs),
-                effects=(), cost=(1.0, 1.0), evaluations=0, elapsed_s=0.0, status="")
-        return Score(fit=f, before=1000.0, after=after, n=1000, per_channel=np.zeros((1, 2)),
-                     per_window=np.zeros((1, 2)))
-
-    friction = judged(("friction[knee]",), 60.0)
-    payload = judged(("payload_mass",), RIVAL * 60.0 - 1.0)  # just inside the factor
-    leak = judged(("internal_leakage[knee]",), RIVAL * 60.0 + 1.0)  # just past it
-    bulk = judged(("bulk_modulus",), 100.0)  # removes 0.9: above its stricter minimum (0.61), below a stricter 0.95
-    weak = judged(("sensor_delay",), 700.0)  # not a finding: removes 0.3
-    pair = judged(("friction[knee]", "payload_mass"), 30.0)
+    friction = _judged(("friction[knee]",), 60.0)
+    payload = _judged(("payload_mass",), RIVAL * 60.0 - 1.0)  # just inside the factor
+    leak = _judged(("internal_leakage[knee]",), RIVAL * 60.0 + 1.0)  # just past it
+    bulk = _judged(("bulk_modulus",), 100.0)  # removes 0.9: above its stricter minimum (0.61), below a stricter 0.95
+    weak = _judged(("sensor_delay",), 700.0)  # not a finding: removes 0.3
+    pair = _judged(("friction[knee]", "payload_mass"), 30.0)
     ranked = [friction, payload, bulk, leak, weak]
     t = Thresholds()
     assert [s.label for s in rivals(ranked, friction, t)] == ["payload_mass", "bulk_modulus"]
@@ -482,25 +474,17 @@ def test_a_finding_names_the_single_fits_that_explain_nearly_as_much_as_its_riva
 def test_forward_selection_starts_from_a_partial_best_only_where_the_residual_is_large() -> None:
     # a best single fit that is not a finding starts a pair search only where it removes at least PARTIAL[0] of a
     # nominal residual above PARTIAL[1] noise units: never on a recording a well-modelled leg could have made
-    from hyq_mj.diagnose.fit import Fit
     from hyq_mj.diagnose.run import PARTIAL, looks_further
-    from hyq_mj.diagnose.select import Score
     from hyq_mj.blind.score import WELL_MODELLED
 
-    c = {x.label: x for x in candidates()}["payload_mass"]
-    f = Fit(candidates=(c,), values=(c.null.copy(),), std=(np.zeros_like(c.null),), effects=(), cost=(1.0, 1.0),
-            evaluations=0, elapsed_s=0.0, status="")
-
-    def judged(per_scalar: float, gain: float) -> Score:
-        n = 1000
-        return Score(fit=f, before=per_scalar * n, after=(1.0 - gain) * per_scalar * n, n=n,
-                     per_channel=np.zeros((1, 2)), per_window=np.zeros((1, 2)))
+    def best_of(per_scalar: float, gain: float):
+        return _judged("payload_mass", (1.0 - gain) * per_scalar * 1000, before=per_scalar * 1000)
 
     assert PARTIAL[1] >= 2 * max(WELL_MODELLED.values())
-    assert looks_further(judged(2 * PARTIAL[1], 0.3))
-    assert not looks_further(judged(0.9 * PARTIAL[1], 0.3))  # the residual a well-modelled leg can leave
-    assert not looks_further(judged(2 * PARTIAL[1], 0.9 * PARTIAL[0]))  # removes too little
-    assert not looks_further(judged(2 * PARTIAL[1], -0.1))
+    assert looks_further(best_of(2 * PARTIAL[1], 0.3))
+    assert not looks_further(best_of(0.9 * PARTIAL[1], 0.3))  # the residual a well-modelled leg can leave
+    assert not looks_further(best_of(2 * PARTIAL[1], 0.9 * PARTIAL[0]))  # removes too little
+    assert not looks_further(best_of(2 * PARTIAL[1], -0.1))
 
 
 def test_a_hold_names_none_of_what_it_cannot_attribute() -> None:
@@ -508,23 +492,13 @@ def test_a_hold_names_none_of_what_it_cannot_attribute() -> None:
     # only one of them removes is unexplained (not none), and a recording with motion names them as before
     import types as _types
 
-    from hyq_mj.diagnose.fit import Fit
     from hyq_mj.diagnose.report import sentence
     from hyq_mj.diagnose.run import HOLD_WEAK, unattributable
-    from hyq_mj.diagnose.select import Score, Thresholds, finding, first_finding, rivals, verdict
-
-    by = {c.label: c for c in candidates()}
-
-    def judged(label: str, after: float) -> Score:
-        c = by[label]
-        f = Fit(candidates=(c,), values=(c.null.copy(),), std=(np.zeros_like(c.null),), effects=(), cost=(1.0, 1.0),
-                evaluations=0, elapsed_s=0.0, status="")
-        return Score(fit=f, before=1000.0, after=after, n=1000, per_channel=np.zeros((1, 2)),
-                     per_window=np.zeros((1, 2)))
+    from hyq_mj.diagnose.select import Thresholds, finding, first_finding, rivals, verdict
 
     t = Thresholds()
-    overlap, leak = judged("valve_overlap[knee]", 300.0), judged("external_leakage[knee A]", 320.0)
-    small = judged("friction[knee]", 990.0)  # removes 1 %: not significant
+    overlap, leak = _judged("valve_overlap[knee]", 300.0), _judged("external_leakage[knee A]", 320.0)
+    small = _judged("friction[knee]", 990.0)  # removes 1 %: not significant
     weak = frozenset(HOLD_WEAK)
     assert finding(overlap, t) and not finding(overlap, t, weak) and finding(leak, t, weak)
     assert first_finding([overlap, leak], t, weak) is leak and first_finding([overlap, leak], t) is overlap
