@@ -8,7 +8,7 @@ import math
 import pytest
 
 from hyq_mj.blind.calibrate import (REPORTED, calibrate, explained, main, partners_for, rates, rederive, spurious,
-                                   tighter_for, walk)
+                                   structure_for, tighter_for, walk)
 from hyq_mj.diagnose.select import Thresholds
 
 
@@ -53,6 +53,24 @@ def test_a_stricter_candidate_does_not_hide_a_finding_below_it():
     assert strict.minimum_for("bulk_modulus") == 0.9 and strict.minimum_for("friction[knee]") == 0.6
     assert strict.minimum_for("bulk_modulus + friction[hip]") == 0.9
     assert rederive(both, strict) == ("found", ("friction[knee]",))
+
+
+def test_structure_is_twice_the_most_a_none_case_left():
+    loud = _case("none", [], {"bulk_modulus": _s(800.0, 1189.3, 600.0), "friction[hip]": _s(-5.0, 1180.9, 1179.0)},
+                 ["bulk_modulus", "friction[hip]"])
+    assert structure_for([FOUND, WEAK, PAIR]) == 20.0  # WEAK's nominal residual, 10 floors, twice
+    assert structure_for([FOUND, WEAK, loud]) == 2400.0  # 2378.6, rounded up to two figures
+    assert structure_for([FOUND, WEAK, loud], 1.0) == 1200.0
+    assert structure_for([FOUND, PAIR]) is None  # no none case: the grid's default stands
+    # the calibration sets it from its cases where its grid leaves it out, and a grid that names it is obeyed
+    grid = {"minimum": (0.4,), "pair": (0.5,), "leftover": (0.6,), "ceiling": (3e4,)}
+    assert {t.structure for t, _, _ in walk([FOUND, WEAK, PAIR], grid)} == {20.0}
+    assert {t.structure for t, _, _ in walk([FOUND, PAIR], grid)} == {Thresholds().structure}
+    assert {t.structure for t, _, _ in walk([FOUND, WEAK], dict(grid, structure=(1e3, 1e9)))} == {1e3, 1e9}
+    # a recording whose nominal residual is above that level is unexplained, though no candidate is significant
+    big = _case("one", ["friction[knee]"], {"friction[knee]": _s(-1.0, 30.0, 29.9)}, ["friction[knee]"])
+    assert rederive(big, dataclasses.replace(Thresholds(), structure=structure_for([WEAK]))) == ("unexplained", ())
+    assert rederive(big, dataclasses.replace(Thresholds(), structure=100.0)) == ("none", ())
 
 
 @pytest.mark.parametrize("kwargs", [dict(minimum=1.5), dict(leftover=-0.1), dict(structure=0.0),

@@ -557,3 +557,25 @@ def test_a_valves_play_on_a_hold_is_unexplained_not_an_overlap() -> None:
     assert data["unexplained"][0]["unattributed"]["label"] == "valve_overlap[knee]"
     assert not any(c["finding"] for c in data["candidates"])
     assert "cannot attribute" in sentence(d, data)
+
+
+def test_a_none_on_a_residual_no_well_modelled_leg_leaves_is_unexplained() -> None:
+    # no candidate is significant, but the nominal model leaves more than Thresholds.structure noise units per scalar:
+    # the verdict is unexplained, and the sentence says by how much the model misses the recording
+    import types as _types
+
+    from hyq_mj.diagnose.report import sentence
+    from hyq_mj.diagnose.select import Thresholds, significant, verdict
+
+    t = Thresholds()
+    n = 1000
+    loud = _judged("entrained_air[hip]", 0.63 * 1.5 * t.structure * n, before=1.5 * t.structure * n, n=n)
+    quiet = _judged("entrained_air[hip]", 0.63 * 0.5 * t.structure * n, before=0.5 * t.structure * n, n=n)
+    assert not significant(loud, t) and not significant(quiet, t)  # removes 37 %: under the minimum
+    assert verdict(loud, loud, t) == "unexplained" and verdict(quiet, quiet, t) == "none"
+    said = sentence(_types.SimpleNamespace(thresholds=t), {"verdict": "unexplained", "unexplained": [
+        {"windows": [[2.45, 2.7]], "channels": ["q_knee"], "best_partial": "entrained_air[hip]", "residual_left": 0.63,
+         "floors_left": 0.63 * 1.5 * t.structure, "nominal_floors": 1.5 * t.structure, "structure": True,
+         "unattributed": None}]})
+    assert said.startswith(f"The model misses this recording by {1.5 * t.structure:.3g} times the noise floor")
+    assert "entrained_air[hip], leaves 63 %" in said and "[[2.45, 2.7]]" in said

@@ -48,18 +48,23 @@ GRID = {
     "margin": (0.0, 0.02, 0.05),
     "pair": (0.3, 0.4, 0.5, 0.6),
     "leftover": (0.4, 0.5, 0.6),
-    "structure": (1e5, 1e6, 1e9),
     "ceiling": (1e4, 3e4, 1e5, 3e5, 1e6, math.inf),
     "partner_margin": (None, 0.0, 0.05, 0.1),
     "leftover_factor": (None, 2.0, 3.0),
 }
-"""The thresholds tried (``floor`` is held at its default; ``ceiling`` is the most a finding may leave, in noise-floor
-units). ``margin`` sets the ``stricter`` minima
+"""The thresholds tried (``floor`` is held at its default, and ``structure`` is ``structure_for`` the cases unless a
+grid names it; ``ceiling`` is the most a finding may leave, in noise-floor units). ``margin`` sets the ``stricter`` minima
 (``stricter_for``), ``partner_margin`` the ``partners`` minima (``partners_for``) and ``leftover_factor`` the
 ``tighter`` leftovers (``tighter_for``; a factor, not a margin: a candidate's few right findings leave fractions
 from 0.004 to 0.4, and the largest of a handful underestimates the next one's: under the paper's loop a right valve
 overlap left at most 0.004, its outside-library play 0.2-0.4); None leaves those out."""
 MARGINS = ("margin", "partner_margin", "leftover_factor")
+STRUCTURE_FACTOR = 2.0
+"""``structure_for``: a ``none`` verdict's largest nominal residual, as a multiple of the most a well-modelled leg's
+recording left in the tuning set. ``structure`` is not chosen for its rates: a grid level between that most and the
+least an effect case leaves changes no rate, and a tie-break would then pick its end of the grid; twice the most a
+``none`` case left answers ``unexplained`` where a ``none`` would claim the model agrees with a recording it misses
+by more than any well-modelled leg did."""
 
 
 def absorbed(cases: Sequence[dict]) -> dict[str, float]:
@@ -75,6 +80,19 @@ def absorbed(cases: Sequence[dict]) -> dict[str, float]:
             name = label.split("[")[0]
             out[name] = max(out.get(name, 0.0), (s["before"] - s["floor"]) / s["before"])
     return out
+
+
+def structure_for(cases: Sequence[dict], factor: float = STRUCTURE_FACTOR) -> float | None:
+    """``Thresholds.structure``: ``factor`` times the largest nominal mean squared residual per scalar (noise-floor
+    units) that a ``none`` case's recording left (its fits' largest ``before``), rounded up to two significant
+    figures; None where there is no ``none`` case with a score."""
+    most = max((s["before"] for c in cases if c["kind"] == "none" for label, s in c["scores"].items()
+                if " + " not in label and isinstance(s, dict) and s.get("before", 0.0) > 0.0), default=None)
+    if most is None:
+        return None
+    value = factor * most
+    step = 10.0 ** (math.floor(math.log10(value)) - 1)
+    return float(math.ceil(value / step - 1e-9) * step)
 
 
 def _level(value: float) -> float:
@@ -320,6 +338,8 @@ def walk(cases: Sequence[dict], grid: dict[str, Iterable[float]] | None = None
     parsed = [_scores(c) for c in cases]
     kind = np.array([c["kind"] for c in cases], dtype=object)
     default = Thresholds()
+    if "structure" not in grid and structure_for(cases) is not None:
+        default = dataclasses.replace(default, structure=structure_for(cases))
     for margin, partner in itertools.product(grid.get("margin", (None,)), grid.get("partner_margin", (None,))):
         for outer in itertools.product(*(grid[n] for n in outer_names)):
             chosen = dict(zip(outer_names, outer))

@@ -113,6 +113,10 @@ def summary(d: Diagnosis, *, source: str) -> dict:
             "residual_left": _number(s.after / s.before) if s is not None else 1.0,
             "floors_left": _number(s.after / s.n) if s is not None else None,  # mean squared, noise-floor units
             "best_partial": s.fit.label if s is not None else None,
+            "nominal_floors": _number(s.before / s.n) if s is not None else None,  # the nominal model's, likewise
+            # no candidate is significant: the verdict rests on the nominal residual alone (``Thresholds.structure``)
+            "structure": bool(s is not None and not significant(s, d.thresholds)
+                              and s.before / s.n > d.thresholds.structure),
             # a significant fit of a candidate this recording cannot attribute (on a hold: ``run.HOLD_WEAK``)
             "unattributed": ({"label": s.fit.label, "gain": _number(s.gain), "why": HOLD_WEAK.get(name_of(s.label))}
                              if s is not None and name_of(s.label) in d.weak and significant(s, d.thresholds)
@@ -165,8 +169,12 @@ def sentence(d: Diagnosis, data: dict) -> str:
     left = f", {u['floors_left']:.3g} times the noise floor" if u.get("floors_left") is not None else ""
     partial = f" (the best candidate, {u['best_partial']}, leaves {100 * u['residual_left']:.0f} %{left})" \
         if u["best_partial"] else ""
-    return ("Significant structure remains that no candidate removes" + partial +
-            f"; it is largest in the windows {u['windows'][:3]} s, channels {', '.join(u['channels'])}.")
+    where = f"; it is largest in the windows {u['windows'][:3]} s, channels {', '.join(u['channels'])}."
+    if u.get("structure"):
+        return (f"The model misses this recording by {u['nominal_floors']:.3g} times the noise floor, more than "
+                f"{d.thresholds.structure:.4g} (twice the most a well-modelled leg's recording left), and no candidate "
+                f"removes enough of it" + partial + where)
+    return "Significant structure remains that no candidate removes" + partial + where
 
 
 def _png(fig: Figure) -> str:

@@ -69,7 +69,8 @@ class Thresholds:
         right first finding left a median 553 noise units on the tuning cases, 90 % of them under 9,200, the most
         6.5e5, and the valve overlap fitted alone to a valve's play 8.5e4 to 5.8e6 on the motions).
       structure: a nominal mean squared residual above this many times the floor is structure that a ``none``
-        verdict would ignore: it is ``unexplained`` unless explained.
+        verdict would ignore: it is ``unexplained`` unless explained (twice the most a ``none`` tuning recording of
+        the blind benchmark left, 1,189 on steps: ``blind.calibrate.structure_for``).
     """
 
     minimum: float = 0.4
@@ -79,7 +80,7 @@ class Thresholds:
     partners: tuple[tuple[str, float], ...] = ()
     tighter: tuple[tuple[str, float], ...] = ()
     floor: float = 4.0
-    structure: float = 1e5
+    structure: float = 2400.0
     ceiling: float = 3e4
 
     def __post_init__(self) -> None:
