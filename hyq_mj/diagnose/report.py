@@ -171,9 +171,9 @@ def sentence(d: Diagnosis, data: dict) -> str:
         if u["best_partial"] else ""
     where = f"; it is largest in the windows {u['windows'][:3]} s, channels {', '.join(u['channels'])}."
     if u.get("structure"):
-        return (f"The model misses this recording by {u['nominal_floors']:.3g} times the noise floor, more than "
-                f"{d.thresholds.structure:.4g} (twice the most a well-modelled leg's recording left), and no candidate "
-                f"removes enough of it" + partial + where)
+        return (f"The model misses this recording by {u['nominal_floors']:.3g} times the noise floor, more than the "
+                f"structure level of {d.thresholds.structure:.4g} (by default twice the most a well-modelled leg's "
+                "recording left), and no candidate removes enough of it" + partial + where)
     return "Significant structure remains that no candidate removes" + partial + where
 
 
