@@ -41,8 +41,8 @@ REPORTED = 2700
 """Seeds from here on are the reported ones. Under the P loop, seeds 1000-1099 and each hundred from 2000 to 2399
 were reported once, then tuned on, and 2400-2499 reported once; under the paper's loop, 1100-1149, 2500-2599 and
 700-719 (``none`` only) were the tuning set, 2600-2699 were reported once and then joined it, and each hundred from
-2700 to 3299 was reported once, then 3300-3399, 3400-3499, 3500-3599, 3600-3699, 3700-3799, 3800-3899 and 3900-3999
-(a next report starts at 4000)."""
+2700 to 3299 was reported once, then 3300-3399, 3400-3499, 3500-3599, 3600-3699, 3700-3799, 3800-3899, 3900-3999
+and 4000-4099 (a next report starts at 4100)."""
 GRID = {
     "minimum": (0.2, 0.3, 0.4, 0.5, 0.6),
     "margin": (0.0, 0.02, 0.05),
@@ -53,8 +53,8 @@ GRID = {
     "leftover_factor": (None, 2.0, 3.0),
 }
 """The thresholds tried (``floor`` is held at its default, and ``structure`` is ``structure_for`` the cases unless a
-grid names it; ``ceiling`` is the most a finding may leave, in noise-floor units). ``margin`` sets the ``stricter`` minima
-(``stricter_for``), ``partner_margin`` the ``partners`` minima (``partners_for``) and ``leftover_factor`` the
+grid names it; ``ceiling`` is the most a finding may leave, in noise-floor units). ``margin`` sets the ``stricter``
+minima (``stricter_for``), ``partner_margin`` the ``partners`` minima (``partners_for``) and ``leftover_factor`` the
 ``tighter`` leftovers (``tighter_for``; a factor, not a margin: a candidate's few right findings leave fractions
 from 0.004 to 0.4, and the largest of a handful underestimates the next one's: under the paper's loop a right valve
 overlap left at most 0.004, its outside-library play 0.2-0.4); None leaves those out."""
