@@ -330,9 +330,9 @@ def test_a_payload_on_a_hold_is_scanned_on_a_grid_relative_to_its_fit() -> None:
     assert abs(scanned.values[0][0] - truth.value) < 0.15 * truth.value
     (after, _), (before, _) = restarted_costs(train, [scanned.effects, refit.effects])
     assert own is not None and after < before
-    grid = SCANNED["payload_mass"].values(cand, float(refit.values[0][0]))
-    np.testing.assert_allclose(grid[0] / refit.values[0][0], 0.9)
-    np.testing.assert_allclose(grid[-1] / refit.values[0][0], 1.7)
+    v = float(refit.values[0][0])
+    grid = SCANNED["payload_mass"].values(cand, v)
+    assert any(np.isclose(g, 0.9 * v) for g in grid) and any(np.isclose(g, 1.7 * v) for g in grid)
 
 
 def test_a_scan_grid_must_hold_the_fitted_value() -> None:
@@ -346,6 +346,31 @@ def test_a_scan_grid_must_hold_the_fitted_value() -> None:
         Grid((-1.0, 1.0, 2.0), relative=True)
     (cand,) = candidates(("sensor_delay",))
     assert Grid((-1.0, 0.0, 1.0)).values(cand, 0.0005) == [0.0, 0.0005, 0.0015]  # clipped at the bound, sorted
+    # absolute probes: typical scales from the null value, judged wherever the fit stopped, apart from the steps
+    probed = Grid((-1.0, 0.0, 1.0), absolute=(3.0, 0.5, 1.5))
+    assert probed.values(cand, 0.0005) == [0.0, 0.0005, 0.0015] and probed.probes(cand, 0.0005) == [0.003]
+
+
+def test_a_scan_that_jumps_to_an_absolute_probe_is_scanned_again_around_it() -> None:
+    # a payload refitted to 0.32 kg, whose scan's least is a probe at 1 kg, beyond 1.7 times the fit: the refit's
+    # start had been on a plateau of the cost, and the grid is judged again around the scanned value
+    from hyq_mj.diagnose.run import jumped
+    from hyq_mj.diagnose.scan import SCANNED
+
+    (payload,) = candidates(("payload_mass",))
+    grid = SCANNED["payload_mass"]
+    np.testing.assert_allclose(grid.probes(payload, 0.32), [0.2, 0.4, 0.6, 1.0, 2.0])  # 1-10 typical scales (0.2 kg)
+
+    def at(c, value):
+        f = _judged(c.label, 1.0)
+        return dataclasses.replace(f.fit, values=(np.array([value]),))
+
+    assert jumped(at(payload, 0.32), at(payload, 1.0))
+    assert not jumped(at(payload, 0.32), at(payload, 1.7 * 0.32))  # the relative grid's own edge
+    assert not jumped(at(payload, 0.32), at(payload, 0.9 * 0.32))
+    assert jumped(at(payload, 0.32), at(payload, 0.2))
+    (delay,) = candidates(("sensor_delay",))  # an additive grid: -1 to +4 typical scales (1 ms)
+    assert not jumped(at(delay, 0.004), at(delay, 0.008)) and jumped(at(delay, 0.004), at(delay, 0.0095))
 
 
 def test_every_significant_fit_of_a_scanned_candidate_is_refined() -> None:

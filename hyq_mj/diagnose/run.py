@@ -36,7 +36,7 @@ from hyq_mj.diagnose.candidates import PRESSURE_ONLY, Candidate, applies, candid
 from hyq_mj.diagnose.candidates import model as model_of
 from hyq_mj.diagnose.fit import STEP, Fit, Windowset, fit, window_cost
 from hyq_mj.diagnose.lockstep import Lockstep
-from hyq_mj.diagnose.scan import restarted_costs, scan, scans
+from hyq_mj.diagnose.scan import SCANNED, restarted_costs, scan, scans
 from hyq_mj.diagnose.select import (Score, Thresholds, accept_pair, finding, first_finding, name_of, ranked, score,
                                    verdict)
 from hyq_mj.recordings.base import Recording
@@ -60,6 +60,7 @@ it was screened (262, 265: holds) and up to 0.10 where none was hidden (one-effe
 the linear screen."""
 RESTARTED_PROBES = (1.0, 2.0, 3.0, 5.0, 10.0)  # typical scales of the restarted screen (0.2-2 kg for a payload)
 RESTARTED_GAIN = 0.05  # the least fraction of the training cost such a partner removes to be fitted
+RESCANS = 2  # further scans of a refined fit whose scan's least lies beyond its grid (``jumped``)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -289,7 +290,16 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     for again, own_train in zip(agains, owns):
         if scans(again):
             say(f"scanning {again.label} from start states refitted under each value")
-            scanned, scanned_train = scan(train, again, batched=options.batched)
+            before = again
+            scanned, scanned_train = scan(train, before, batched=options.batched)
+            for _ in range(RESCANS):  # a least beyond the grid: the grid again, around it
+                if scanned_train is None or not jumped(before, scanned):
+                    break
+                say(f"scanning {again.label} again around {float(scanned.values[0][0]):.4g}, beyond the first grid")
+                further, further_train = scan(train, scanned, batched=options.batched)
+                if further_train is None:  # the scanned value stays the least
+                    break
+                before, scanned, scanned_train = scanned, further, further_train
             if scanned_train is not None:
                 again, own_train = scanned, scanned_train
         refits.append((again, own_train))
@@ -397,6 +407,20 @@ def restarted_screen(windows: Windowset, cands: Sequence[Candidate], first: tupl
         if np.isfinite(cost) and (out[i] is None or gain > out[i][1]):
             out[i] = (v, gain)
     return out
+
+
+def jumped(refit: Fit, scanned: Fit) -> bool:
+    """Whether ``scan`` moved ``refit``'s value beyond its grid's own steps (to one of its ``absolute`` probes, or
+    the parabola's vertex beside one): a least the refit could not reach from where it started, around which the
+    diagnosis scans again (up to ``RESCANS`` times). Blind case 4049, a 1.53 kg payload on a mix: started at 0.2 kg
+    and refitted to 0.32 kg, where the training cost from restarted start states is flat up to 0.5 kg; it is least
+    near the truth."""
+    grid = SCANNED[refit.candidates[0].name]
+    v, w = float(refit.values[0][0]), float(scanned.values[0][0])
+    if grid.relative:
+        return not min(grid.steps) * v <= w <= max(grid.steps) * v
+    scale = float(refit.candidates[0].scale[0])
+    return not v + min(grid.steps) * scale <= w <= v + max(grid.steps) * scale
 
 
 def to_refine(first_pass: Sequence[Score], top: int) -> list[Score]:
