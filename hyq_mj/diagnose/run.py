@@ -410,9 +410,8 @@ def restarted_screen(windows: Windowset, cands: Sequence[Candidate], first: tupl
 
 
 def jumped(refit: Fit, scanned: Fit) -> bool:
-    """Whether ``scan`` moved ``refit``'s value beyond its grid's own steps (to one of its ``absolute`` probes, or
-    the parabola's vertex beside one): a least the refit could not reach from where it started, around which the
-    diagnosis scans again (up to ``RESCANS`` times). Blind case 4049, a 1.53 kg payload on a mix: started at 0.2 kg
+    """Whether ``scan`` moved ``refit``'s value beyond its grid's own steps (to one of its ``probes``): a least the
+    refit could not reach from where it started, around which the diagnosis scans again (up to ``RESCANS`` times). Blind case 4049, a 1.53 kg payload on a mix: started at 0.2 kg
     and refitted to 0.32 kg, where the training cost from restarted start states is flat up to 0.5 kg; it is least
     near the truth."""
     grid = SCANNED[refit.candidates[0].name]
