@@ -338,8 +338,9 @@ def walk(cases: Sequence[dict], grid: dict[str, Iterable[float]] | None = None
     parsed = [_scores(c) for c in cases]
     kind = np.array([c["kind"] for c in cases], dtype=object)
     default = Thresholds()
-    if "structure" not in grid and structure_for(cases) is not None:
-        default = dataclasses.replace(default, structure=structure_for(cases))
+    level = structure_for(cases) if "structure" not in grid else None
+    if level is not None:
+        default = dataclasses.replace(default, structure=level)
     for margin, partner in itertools.product(grid.get("margin", (None,)), grid.get("partner_margin", (None,))):
         for outer in itertools.product(*(grid[n] for n in outer_names)):
             chosen = dict(zip(outer_names, outer))

@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 
 from hyq_mj.diagnose.candidates import Candidate
 from hyq_mj.diagnose.run import HOLD_WEAK, Diagnosis, holds_still, identifiable
-from hyq_mj.diagnose.select import RIVAL, Score, alone, finding, name_of, rivals, significant
+from hyq_mj.diagnose.select import RIVAL, Score, alone, beyond_structure, finding, name_of, rivals, significant
 
 EQUATIONS = {
     "friction": "torque balance", "payload_mass": "torque balance", "valve_overlap": "chamber continuity",
@@ -116,7 +116,7 @@ def summary(d: Diagnosis, *, source: str) -> dict:
             "nominal_floors": _number(s.before / s.n) if s is not None else None,  # the nominal model's, likewise
             # no candidate is significant: the verdict rests on the nominal residual alone (``Thresholds.structure``)
             "structure": bool(s is not None and not significant(s, d.thresholds)
-                              and s.before / s.n > d.thresholds.structure),
+                              and beyond_structure(s, d.thresholds)),
             # a significant fit of a candidate this recording cannot attribute (on a hold: ``run.HOLD_WEAK``)
             "unattributed": ({"label": s.fit.label, "gain": _number(s.gain), "why": HOLD_WEAK.get(name_of(s.label))}
                              if s is not None and name_of(s.label) in d.weak and significant(s, d.thresholds)

@@ -411,15 +411,12 @@ def restarted_screen(windows: Windowset, cands: Sequence[Candidate], first: tupl
 
 def jumped(refit: Fit, scanned: Fit) -> bool:
     """Whether ``scan`` moved ``refit``'s value beyond its grid's own steps (to one of its ``probes``): a least the
-    refit could not reach from where it started, around which the diagnosis scans again (up to ``RESCANS`` times). Blind case 4049, a 1.53 kg payload on a mix: started at 0.2 kg
-    and refitted to 0.32 kg, where the training cost from restarted start states is flat up to 0.5 kg; it is least
-    near the truth."""
-    grid = SCANNED[refit.candidates[0].name]
-    v, w = float(refit.values[0][0]), float(scanned.values[0][0])
-    if grid.relative:
-        return not min(grid.steps) * v <= w <= max(grid.steps) * v
-    scale = float(refit.candidates[0].scale[0])
-    return not v + min(grid.steps) * scale <= w <= v + max(grid.steps) * scale
+    refit could not reach from where it started, around which the diagnosis scans again (up to ``RESCANS`` times).
+    Blind case 4049, a 1.53 kg payload on a mix: started at 0.2 kg and refitted to 0.32 kg, where the training cost
+    from restarted start states is flat up to 0.5 kg; it is least near the truth."""
+    (c,) = refit.candidates
+    steps = SCANNED[c.name].values(c, float(refit.values[0][0]))
+    return not steps[0] <= float(scanned.values[0][0]) <= steps[-1]
 
 
 def to_refine(first_pass: Sequence[Score], top: int) -> list[Score]:

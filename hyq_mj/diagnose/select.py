@@ -181,6 +181,12 @@ def significant(s: Score, thresholds: Thresholds) -> bool:
     return s.score > 0 and s.gain >= thresholds.minimum_for(s.label)
 
 
+def beyond_structure(s: Score, thresholds: Thresholds) -> bool:
+    """Whether the nominal model's mean squared residual per scalar (noise-floor units) on ``s``'s windows is above
+    ``thresholds.structure``: more than a well-modelled leg's recording leaves, so not a ``none``."""
+    return s.before / s.n > thresholds.structure
+
+
 def name_of(label: str) -> str:
     """The effect name of a fit's label (``name[joint]``; a pair's by its first effect)."""
     return label.split(" + ")[0].split("[")[0]
@@ -250,6 +256,6 @@ def verdict(best: Score | None, final: Score | None, thresholds: Thresholds, wea
         return "none"
     if final is not None and finding(final, thresholds, weak) and explains(final, thresholds):
         return "found"
-    if significant(best, thresholds) or best.before / best.n > thresholds.structure:
+    if significant(best, thresholds) or beyond_structure(best, thresholds):
         return "unexplained"
     return "none"
