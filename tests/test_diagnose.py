@@ -12,7 +12,7 @@ from hyq_mj.blind.synth import Synthesis, synthesise
 from hyq_mj.compare.replay import replay
 from hyq_mj.diagnose.candidates import NAMES, candidates, model
 from hyq_mj.diagnose.fit import Windowset
-from hyq_mj.diagnose.run import Options, diagnose
+from hyq_mj.diagnose.run import Options, diagnose, split
 from hyq_mj.engine import effects as fx
 
 LEAK = 3e-13  # m³/(s·Pa), knee chamber A to tank
@@ -53,6 +53,22 @@ def test_candidates_are_the_issue_names_per_place() -> None:
     friction = [c for c in candidates(["friction"]) if c.joints == ("knee",)][0]
     record = model([(friction, np.array([100.0, 0.0]))])[0]
     assert record.coulomb == (0.0, 100.0) and record.static == (0.0, 100.0)  # one dry level
+
+
+def test_the_split_trains_one_window_of_each_pair_and_has_no_period() -> None:
+    for count in (0, 1, 2, 7, 16, 80):
+        train, held = split(count)
+        assert np.array_equal(np.sort(np.concatenate([train, held])), np.arange(count))
+        assert train.size == (count + 1) // 2 and held.size == count // 2
+        assert np.array_equal(train[: count // 2] // 2, np.arange(count // 2))  # one of each pair, in order
+        assert np.array_equal(held // 2, np.arange(count // 2))
+    # an even/odd split aliases with a period of two windows (steps every 0.5 s: every transition held out)
+    train, held = split(80)
+    for side in (train, held):
+        assert 0.4 <= np.mean(side % 2) <= 0.6
+        assert 0.4 <= np.mean(side % 4 < 2) <= 0.6
+    with pytest.raises(ValueError, match="window count"):
+        split(-1)
 
 
 def test_unusable_options_are_refused_by_name() -> None:
@@ -568,17 +584,18 @@ def test_calibration_applies_the_hold_rule_to_stored_cases() -> None:
 
 @pytest.mark.slow  # end to end: 9 s
 def test_a_valves_play_on_a_hold_is_unexplained_not_an_overlap() -> None:
-    # blind case 2725's recording (a hold, a play of 0.087 outside the library): the overlap fitted to it removes
-    # 57 % of the held-out residual, which before was named a knee overlap
+    # tuning case 1113's recording (a hold, a play of 0.032 outside the library): the overlap fitted to it removes
+    # 54 % of the held-out residual, but on a hold an overlap is not named (run.HOLD_WEAK). (Case 2725 served here
+    # until run.split: its sag past the play at 3.4 s now falls in training windows, and it is answered none.)
     from hyq_mj.blind.cases import case
     from hyq_mj.diagnose.report import sentence, summary
 
-    rec = synthesise(case(2725).synthesis)
+    rec = synthesise(case(1113).synthesis)
     d = diagnose(rec, options=Options(names=("valve_overlap", "friction", "external_leakage"), fit_top=3,
                                       refine_top=1, pair_top=1))
     assert d.verdict == "unexplained" and d.effects == ()
     assert d.selected is not None and d.selected.label == "valve_overlap[knee]" and d.selected.gain > 0.4
-    data = summary(d, source="case 2725")
+    data = summary(d, source="case 1113")
     assert data["unexplained"][0]["unattributed"]["label"] == "valve_overlap[knee]"
     assert not any(c["finding"] for c in data["candidates"])
     assert "cannot attribute" in sentence(d, data)

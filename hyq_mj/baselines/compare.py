@@ -35,7 +35,7 @@ from hyq_mj.compare.simulate import make_engine, simulate
 from hyq_mj.diagnose.candidates import candidates
 from hyq_mj.diagnose.fit import Windowset, fit
 from hyq_mj.diagnose.run import Options as DiagnoseOptions
-from hyq_mj.diagnose.run import diagnose
+from hyq_mj.diagnose.run import diagnose, split
 from hyq_mj.engine.blowup import BlowUpError
 from hyq_mj.engine.effects import merged
 from hyq_mj.engine.effects.base import Effect
@@ -293,14 +293,14 @@ def named_physics(recording: Recording, *, name: str = "named physics",
 
 def every_candidate(recording: Recording, *, name: str = "every candidate", max_evaluations: int = 8,
                     max_train: int = 10) -> PhysicsModel:
-    """Every candidate's parameters fitted at once on the recording's training windows (the diagnosis's: the even
-    replay windows, at most ``max_train`` spread evenly), from their null values, ``max_evaluations`` batched
-    rollouts at most, without selection."""
+    """Every candidate's parameters fitted at once on the recording's training windows (the diagnosis's:
+    ``diagnose.run.split``, at most ``max_train`` spread evenly), from their null values, ``max_evaluations``
+    batched rollouts at most, without selection."""
     if max_evaluations < 1 or max_train < 1:
         raise ValueError(f"max_evaluations and max_train must be >= 1, got {max_evaluations} and {max_train}")
     t0 = time.perf_counter()
     base = replay(recording)
-    k = np.arange(len(base.windows))[0::2]
+    k = split(len(base.windows))[0]
     if k.size > max_train:
         k = k[np.unique(np.round(np.linspace(0, k.size - 1, max_train)).astype(int))]
     cands = candidates()

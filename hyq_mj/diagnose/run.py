@@ -1,6 +1,7 @@
 """The diagnosis of one recording: replay, screen, fit, select (``diagnose(recording)``).
 
-1. The nominal multiple-shooting replay (``compare.replay``) gives the windows; even ones train, odd ones are held.
+1. The nominal multiple-shooting replay (``compare.replay``) gives the windows; of each neighbouring pair one trains
+   and the other is held (``split``).
    The screen, the fits and the first held-out ranking judge every trial from start states profiled to first order
    (``Windowset.profiled``, ``diagnose.profile``).
 2. ``screen``: every candidate probed on both sides of its null value at ``PROBES`` typical scales and one
@@ -43,8 +44,8 @@ from hyq_mj.recordings.base import Recording
 
 FIT_TOP = 6  # candidates fitted in full after the screen
 PAIR_TOP = 2  # second effects tried by forward selection
-MAX_TRAIN = 10  # training windows (evenly spread over the recording's even windows)
-MAX_HELD = 12  # held-out windows (the odd ones, likewise)
+MAX_TRAIN = 10  # training windows (evenly spread over those ``split`` gives)
+MAX_HELD = 12  # held-out windows (likewise)
 MAX_SCREEN = 6  # training windows the screen runs on
 PROBES = (0.3, 1.0, 2.0, 3.0, 5.0, 10.0, 30.0)  # typical scales at which the screen probes each parameter (both sides)
 RESTARTED = ("payload_mass",)
@@ -172,6 +173,33 @@ class Diagnosis:
                                                                               spread)}
 
 
+GOLDEN = (5.0 ** 0.5 - 1.0) / 2.0
+"""The golden ratio's conjugate, the rotation of ``split``'s sequence: an irrational rotation has no period."""
+
+
+def split(count: int) -> tuple[np.ndarray, np.ndarray]:
+    """The replay's ``count`` windows split into training and held-out ones: (ceil(count / 2),) and (count // 2,)
+    window indices, ascending. Of each neighbouring pair (2i, 2i + 1) one trains and the other is held: the first
+    trains where ``frac(i GOLDEN) < 1/2``, else the second (an odd count's last window trains). The sequence has no
+    period and, over any long run of pairs at any spacing, as many of each kind.
+
+    A plain even/odd split repeats every two windows (``compare.replay.WINDOW`` 0.25 s: 0.5 s) and aliases with an
+    excitation of that period. Under steps every 0.5 s it put every step's transition among the held-out windows'
+    evaluated samples and none among the training ones': the fits saw only the plateaus between the steps. On tuning
+    case 2503 (a knee friction of 28.5 N on steps) the training windows wanted 40 N, which made the held-out windows
+    worse (gain -0.19); split so, the friction is the best fit (gain 0.36)."""
+    if count < 0:
+        raise ValueError(f"a window count is >= 0, got {count}")
+    pairs = count // 2
+    second = np.mod(np.arange(pairs) * GOLDEN, 1.0) >= 0.5
+    first = 2 * np.arange(pairs)
+    train = np.where(second, first + 1, first)
+    held = np.where(second, first, first + 1)
+    if count % 2:
+        train = np.append(train, count - 1)
+    return train, held
+
+
 def _spread(index: np.ndarray, most: int) -> np.ndarray:
     if index.size <= most:
         return index
@@ -265,8 +293,9 @@ def diagnose(recording: Recording, *, options: Options = Options(),
     if k.size < 2:
         raise ValueError(f"the recording is {recording.duration:.2f} s long: a diagnosis needs at least two replay "
                          "windows (about 0.75 s)")
-    train = Windowset.of(base, _spread(k[0::2], options.max_train)).profiled(())
-    held = Windowset.of(base, _spread(k[1::2], options.max_held))
+    trains, helds = split(k.size)
+    train = Windowset.of(base, _spread(trains, options.max_train)).profiled(())
+    held = Windowset.of(base, _spread(helds, options.max_held))
     say("screening")
     screened = screen(train.subset(_spread(np.arange(len(train)), MAX_SCREEN)), cands)
     gains = screened.gains
