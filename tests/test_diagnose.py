@@ -611,13 +611,13 @@ def test_a_none_on_a_residual_no_well_modelled_leg_leaves_is_unexplained() -> No
 
     t = Thresholds()
     n = 1000
-    loud = _judged("entrained_air[hip]", 0.63 * 1.5 * t.structure * n, before=1.5 * t.structure * n, n=n)
-    quiet = _judged("entrained_air[hip]", 0.63 * 0.5 * t.structure * n, before=0.5 * t.structure * n, n=n)
-    assert not significant(loud, t) and not significant(quiet, t)  # removes 37 %: under the minimum
+    loud = _judged("entrained_air[hip]", 0.88 * 1.5 * t.structure * n, before=1.5 * t.structure * n, n=n)
+    quiet = _judged("entrained_air[hip]", 0.88 * 0.5 * t.structure * n, before=0.5 * t.structure * n, n=n)
+    assert not significant(loud, t) and not significant(quiet, t)  # removes 12 %: under the minimum
     assert verdict(loud, loud, t) == "unexplained" and verdict(quiet, quiet, t) == "none"
     said = sentence(_types.SimpleNamespace(thresholds=t), {"verdict": "unexplained", "unexplained": [
-        {"windows": [[2.45, 2.7]], "channels": ["q_knee"], "best_partial": "entrained_air[hip]", "residual_left": 0.63,
-         "floors_left": 0.63 * 1.5 * t.structure, "nominal_floors": 1.5 * t.structure, "structure": True,
+        {"windows": [[2.45, 2.7]], "channels": ["q_knee"], "best_partial": "entrained_air[hip]", "residual_left": 0.88,
+         "floors_left": 0.88 * 1.5 * t.structure, "nominal_floors": 1.5 * t.structure, "structure": True,
          "unattributed": None}]})
     assert said.startswith(f"The model misses this recording by {1.5 * t.structure:.3g} times the noise floor")
-    assert "entrained_air[hip], leaves 63 %" in said and "[[2.45, 2.7]]" in said
+    assert "entrained_air[hip], leaves 88 %" in said and "[[2.45, 2.7]]" in said

@@ -21,7 +21,7 @@ IDENTIFIED = 0.05
 within 15 %)."""
 
 
-WELL_MODELLED = types.MappingProxyType({"hold": 3.57, "walk": 171.0, "chirp": 201.0, "mix": 261.0, "steps": 1181.0})
+WELL_MODELLED = types.MappingProxyType({"hold": 2.97, "walk": 187.0, "chirp": 194.0, "mix": 202.0, "steps": 1167.0})
 """Per excitation, the most mean squared held-out residual (noise-floor units) that the nominal model left on a
 well-modelled leg's recording under the paper's loop: the 60 ``none`` tuning cases (seeds 700-719, 1100-1149 and
 2500-2699; ``benchmarks/blind/tuning-paper-*.json``). A recording that leaves no more than this does not show its

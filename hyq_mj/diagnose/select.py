@@ -35,16 +35,17 @@ from hyq_mj.diagnose.fit import Fit, Windowset, equivalent, window_cost
 class Thresholds:
     """The verdict's thresholds, calibrated with ``python -m hyq_mj.blind.calibrate`` on the 270 tuning cases of the
     blind benchmark under the paper's lab loop (``benchmarks/blind/tuning-paper-*.json``: seeds 1100-1149 and
-    2500-2699, and 700-719 ``none`` only; 60 ``none``, 21 outside, 189 with effects): every ``none`` case ``none``,
-    top-1 77 %, both effects 47 %, outside ``unexplained`` 57 %, 15 % of the names wrong (with the hold rule,
-    ``finding``'s ``weak``, the same thresholds are chosen: top-1 76 %, both 47 %, outside 86 %, 11 % wrong).
-    Under that loop the valve opens on the motions and a well-modelled leg's recordings leave at most 1,190 noise
-    units to the nominal model (the P loop's, before: 2.4e4), so one table is left of the three:
+    2500-2699, and 700-719 ``none`` only; 60 ``none``, 21 outside, 189 with effects), diagnosed with the windows
+    split by ``run.split`` (recalibrated 2026-12-25; the even/odd split's runs and thresholds are in
+    ``benchmarks/blind/even-odd-split/``): every ``none`` case ``none``, top-1 76 % (143/189), both effects 44 %,
+    outside ``unexplained`` 86 %, 9 % of the names wrong, with the hold rule (``finding``'s ``weak``). Under that
+    loop the valve opens on the motions and a well-modelled leg's recordings leave at most 1,167 noise units to the
+    nominal model (the P loop's, before: 2.4e4), so one table is left of the three:
 
     - ``stricter``: a candidate that removed much of a ``none`` case's residual (model-form: LuGre bristles
       resolved at the finer step, which the static friction law lacks) is held to just above its largest such gain
-      (a bulk modulus removed up to 0.60 of a ``none`` case's residual; every other candidate at most 0.26, under
-      ``minimum``);
+      (a bulk modulus removed up to 0.60 of a ``none`` case's residual, an encoder offset 0.30, a friction 0.29, a
+      spool bandwidth 0.19; each is held to 0.02 above it; every other candidate at most 0.12, under ``minimum``);
     - ``partners`` (empty): a second effect that removed much of what a right first finding left, where it was not
       hidden, would need just above that;
     - ``tighter`` (empty: a right valve overlap once left 0.45): a finding of a candidate that left little when it
@@ -65,23 +66,25 @@ class Thresholds:
         when it was the hidden effect, left little: a valve overlap that leaves much has fitted something else).
       floor: ... or when the mean squared residual left is at most this many times the noise floor's (1).
       ceiling: and never when the mean squared residual left is above this many times the noise floor's: however
-        much of the residual a finding removed, that much structure is left unexplained (under the paper's loop a
-        right first finding left a median 553 noise units on the tuning cases, 90 % of them under 9,200, the most
-        6.5e5, and the valve overlap fitted alone to a valve's play 8.5e4 to 5.8e6 on the motions).
+        much of the residual a finding removed, that much structure is left unexplained (under the paper's loop and
+        the even/odd split a right first finding left a median 553 noise units on the tuning cases, 90 % of them
+        under 9,200, the most 6.5e5, and the valve overlap fitted alone to a valve's play 8.5e4 to 5.8e6 on the
+        motions).
       structure: a nominal mean squared residual above this many times the floor is structure that a ``none``
         verdict would ignore: it is ``unexplained`` unless explained (twice the most a ``none`` tuning recording of
-        the blind benchmark left, 1,189 on steps: ``blind.calibrate.structure_for``).
+        the blind benchmark left, 1,167 on steps: ``blind.calibrate.structure_for``).
     """
 
-    minimum: float = 0.4
-    stricter: tuple[tuple[str, float], ...] = (("bulk_modulus", 0.61),)
-    pair: float = 0.5
+    minimum: float = 0.2
+    stricter: tuple[tuple[str, float], ...] = (("bulk_modulus", 0.62), ("encoder_offset", 0.32), ("friction", 0.31),
+                                               ("spool_bandwidth", 0.21))
+    pair: float = 0.6
     leftover: float = 0.6
     partners: tuple[tuple[str, float], ...] = ()
     tighter: tuple[tuple[str, float], ...] = ()
     floor: float = 4.0
     structure: float = 2400.0
-    ceiling: float = 3e4
+    ceiling: float = 1e4
 
     def __post_init__(self) -> None:
         for name in ("minimum", "pair", "leftover"):
