@@ -399,7 +399,8 @@ PARTIAL = (0.2, 2400.0)
 """``looks_further``: the least held-out gain of the best single fit, and the least mean squared residual the nominal
 model leaves (noise-floor units), for forward selection to start from a best single fit that is not a finding. The
 residual is twice the most a well-modelled leg's recording left on the blind benchmark's 60 ``none`` tuning cases
-(1,167, on steps: ``blind.score.WELL_MODELLED``; 1,181 under the even/odd split), so that no such recording starts a pair search this way."""
+(1,167, on steps: ``blind.score.WELL_MODELLED``; 1,181 under the even/odd split), so that no such recording starts a
+pair search this way."""
 
 
 def looks_further(best: Score) -> bool:
