@@ -491,8 +491,8 @@ def test_a_finding_names_the_single_fits_that_explain_nearly_as_much_as_its_riva
     friction = _judged(("friction[knee]",), 60.0)
     payload = _judged(("payload_mass",), RIVAL * 60.0 - 1.0)  # just inside the factor
     leak = _judged(("internal_leakage[knee]",), RIVAL * 60.0 + 1.0)  # just past it
-    bulk = _judged(("bulk_modulus",), 100.0)  # removes 0.9: above its stricter minimum (0.61), below a stricter 0.95
-    weak = _judged(("sensor_delay",), 700.0)  # not a finding: removes 0.3
+    bulk = _judged(("bulk_modulus",), 100.0)  # removes 0.9: above its stricter minimum (0.62), below a stricter 0.95
+    weak = _judged(("sensor_delay",), 700.0)  # removes 0.3, a finding, but leaves far more than RIVAL times 60
     pair = _judged(("friction[knee]", "payload_mass"), 30.0)
     ranked = [friction, payload, bulk, leak, weak]
     t = Thresholds()
