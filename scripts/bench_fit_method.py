@@ -22,7 +22,7 @@ from hyq_mj.blind.synth import CONTROLLERS, synthesise
 from hyq_mj.compare.replay import replay
 from hyq_mj.diagnose.candidates import applies, candidates, model
 from hyq_mj.diagnose.fit import Windowset, equivalent, fit, window_cost
-from hyq_mj.diagnose.run import MAX_HELD, MAX_TRAIN, _spread, split
+from hyq_mj.diagnose.run import MAX_HELD, MAX_TRAIN, split, spread
 
 
 def _cost(windows: Windowset, rows: list) -> np.ndarray:
@@ -82,8 +82,8 @@ def main() -> None:
             p.error(f"seed {seed} hides no single friction (it is a {c.kind} case): pick another")
         base = replay(synthesise(c.synthesis))
         trains, helds = split(len(base.windows))
-        train = Windowset.of(base, _spread(trains, MAX_TRAIN))
-        held = Windowset.of(base, _spread(helds, MAX_HELD))
+        train = Windowset.of(base, spread(trains, MAX_TRAIN))
+        held = Windowset.of(base, spread(helds, MAX_HELD))
         cand = [x for x in candidates(["friction"]) if x.joints == (truth.joint,)][0]
         head = f"{seed:<5} {c.synthesis.excitation:<10} {truth.label} {truth.value:6.1f} N"
         t0 = time.perf_counter()

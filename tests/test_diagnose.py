@@ -294,13 +294,13 @@ def _refit_for_scan(seed: int, name: str, excitation: str):
     fit from the null value, with the windows of that refit."""
     from hyq_mj.blind.cases import case
     from hyq_mj.diagnose.fit import fit
-    from hyq_mj.diagnose.run import MAX_TRAIN, _refit, _spread
+    from hyq_mj.diagnose.run import MAX_TRAIN, _refit, spread
 
     c = case(seed)
     (truth,) = c.truths
     assert (truth.name, c.synthesis.excitation) == (name, excitation)
     base = replay(synthesise(c.synthesis))
-    train = Windowset.of(base, _spread(np.arange(0, len(base.windows), 2), MAX_TRAIN)).profiled(())
+    train = Windowset.of(base, spread(np.arange(0, len(base.windows), 2), MAX_TRAIN)).profiled(())
     (cand,) = candidates((name,))
     first = fit(train, [cand], max_evaluations=Options().evaluations, x_scale=1.0)
     refit_windows = train.restarted(first.effects).profiled(first.effects)
@@ -429,7 +429,7 @@ def test_a_payload_beside_a_first_effect_is_screened_from_start_states_restarted
     # payload removes 0.11 of the true friction's training cost from start states refitted under each probe, at the
     # 1 kg probe; on 262 (a hold, a knee valve overlap and a sensor delay hidden) the best probe adds 0.23
     from hyq_mj.blind.cases import case
-    from hyq_mj.diagnose.run import MAX_SCREEN, MAX_TRAIN, RESTARTED_GAIN, _spread, restarted_screen
+    from hyq_mj.diagnose.run import MAX_SCREEN, MAX_TRAIN, RESTARTED_GAIN, restarted_screen, spread
 
     by = {c.label: c for c in candidates()}
     got = {}
@@ -437,8 +437,8 @@ def test_a_payload_beside_a_first_effect_is_screened_from_start_states_restarted
         c = case(seed, kinds=("two",))
         (truth,) = [t for t in c.truths if t.name != "payload_mass" and t.name != "sensor_delay"]
         base = replay(synthesise(c.synthesis))
-        train = Windowset.of(base, _spread(np.arange(0, len(base.windows), 2), MAX_TRAIN))
-        windows = train.subset(_spread(np.arange(len(train)), MAX_SCREEN))
+        train = Windowset.of(base, spread(np.arange(0, len(base.windows), 2), MAX_TRAIN))
+        windows = train.subset(spread(np.arange(len(train)), MAX_SCREEN))
         first = (by[truth.label], np.array([truth.value, 0.0] if truth.name == "friction" else [truth.value]))
         got[seed] = restarted_screen(windows.restarted(model([first])), [by["payload_mass"], by["sensor_delay"]],
                                      first, also=[np.array([0.7])])

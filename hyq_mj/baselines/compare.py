@@ -35,7 +35,7 @@ from hyq_mj.compare.simulate import make_engine, simulate
 from hyq_mj.diagnose.candidates import candidates
 from hyq_mj.diagnose.fit import Windowset, fit
 from hyq_mj.diagnose.run import Options as DiagnoseOptions
-from hyq_mj.diagnose.run import _spread, diagnose, split
+from hyq_mj.diagnose.run import diagnose, split, spread
 from hyq_mj.engine.blowup import BlowUpError
 from hyq_mj.engine.effects import merged
 from hyq_mj.engine.effects.base import Effect
@@ -300,7 +300,7 @@ def every_candidate(recording: Recording, *, name: str = "every candidate", max_
         raise ValueError(f"max_evaluations and max_train must be >= 1, got {max_evaluations} and {max_train}")
     t0 = time.perf_counter()
     base = replay(recording)
-    k = _spread(split(len(base.windows))[0], max_train)
+    k = spread(split(len(base.windows))[0], max_train)
     cands = candidates()
     try:
         result = fit(Windowset.of(base, k), cands, max_evaluations=max_evaluations)

@@ -167,10 +167,9 @@ class Diagnosis:
         """Per channel, RMS(residual) / std(measured) over the held-out windows, nominal (0) or final (1) model."""
         obs = self.held.observed
         r = obs - self.predicted[which]
-        spread = np.nanstd(self.replay.observations.values, axis=0)
+        std = np.nanstd(self.replay.observations.values, axis=0)
         rms = np.sqrt(np.nanmean(r.reshape(-1, r.shape[-1]) ** 2, axis=0))
-        return {n: float(v / s) if s > 0 else float("inf") for n, v, s in zip(self.replay.observations.names, rms,
-                                                                              spread)}
+        return {n: float(v / s) if s > 0 else float("inf") for n, v, s in zip(self.replay.observations.names, rms, std)}
 
 
 GOLDEN = (5.0 ** 0.5 - 1.0) / 2.0
@@ -200,7 +199,9 @@ def split(count: int) -> tuple[np.ndarray, np.ndarray]:
     return train, held
 
 
-def _spread(index: np.ndarray, most: int) -> np.ndarray:
+def spread(index: np.ndarray, most: int) -> np.ndarray:
+    """At most ``most`` of the window indices ``index`` ((K,), ascending), evenly spread over them: all of them where
+    there are no more, else those nearest ``most`` evenly spaced positions (the first and the last among them)."""
     if index.size <= most:
         return index
     return index[np.unique(np.round(np.linspace(0, index.size - 1, most)).astype(int))]
@@ -294,10 +295,10 @@ def diagnose(recording: Recording, *, options: Options = Options(),
         raise ValueError(f"the recording is {recording.duration:.2f} s long: a diagnosis needs at least two replay "
                          "windows (about 0.75 s)")
     trains, helds = split(k.size)
-    train = Windowset.of(base, _spread(trains, options.max_train)).profiled(())
-    held = Windowset.of(base, _spread(helds, options.max_held))
+    train = Windowset.of(base, spread(trains, options.max_train)).profiled(())
+    held = Windowset.of(base, spread(helds, options.max_held))
     say("screening")
-    screened = screen(train.subset(_spread(np.arange(len(train)), MAX_SCREEN)), cands)
+    screened = screen(train.subset(spread(np.arange(len(train)), MAX_SCREEN)), cands)
     gains = screened.gains
     order = np.argsort(-gains, kind="stable")
     top = order[: options.fit_top]
@@ -351,7 +352,7 @@ def diagnose(recording: Recording, *, options: Options = Options(),
         own = starts.get(first.label, train)
         others = [c for c in cands if not set(c.keys) & set(first.candidates[0].keys) and c.name not in weak]
         say(f"screening second effects beside {first.label}")
-        second = screen(own.subset(_spread(np.arange(len(own)), MAX_SCREEN)), others,
+        second = screen(own.subset(spread(np.arange(len(own)), MAX_SCREEN)), others,
                         given=[(first.candidates[0], first.values[0])])
         chosen = np.argsort(-second.gains, kind="stable")[: options.pair_top]
         partners = [others[i] for i in chosen]
@@ -360,7 +361,7 @@ def diagnose(recording: Recording, *, options: Options = Options(),
         if look:
             say(f"screening {', '.join(c.label for c in look)} beside {first.label} from restarted start states")
             at = {p.label: v for p, (_, v) in zip(partners, begin)}
-            looked = restarted_screen(own.subset(_spread(np.arange(len(own)), MAX_SCREEN)), look,
+            looked = restarted_screen(own.subset(spread(np.arange(len(own)), MAX_SCREEN)), look,
                                       (first.candidates[0], first.values[0]), also=[at.get(c.label) for c in look],
                                       batched=options.batched)
             for c, best_value in zip(look, looked):
