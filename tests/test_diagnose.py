@@ -95,6 +95,27 @@ def test_hidden_knee_leak_is_found_with_its_conductance(leak) -> None:
     assert after["q_knee"] < 0.5 * before["q_knee"]
 
 
+def test_a_blind_outcome_keeps_each_scores_channels_windows_and_values(leak) -> None:
+    import json
+
+    from hyq_mj.blind.cases import Case, Truth
+    from hyq_mj.blind.score import judge
+
+    hidden = Truth("external_leakage", "knee", "A", LEAK, (), True)
+    c = Case(seed=0, kind="one", truths=(hidden,), synthesis=Synthesis(duration=2.0, seed=5, controller="p"))
+    stored = json.loads(json.dumps(judge(c, leak).as_dict()))["scores"]  # as results.json holds it
+    judged = list(leak.ranking) + list(leak.pairs)
+    assert judged and all(s.fit.label in stored for s in judged)
+    for s in judged:
+        row = stored[s.fit.label]
+        np.testing.assert_allclose(row["channels"], s.per_channel)
+        np.testing.assert_allclose(row["windows"], s.per_window)
+        assert np.shape(row["windows"]) == (len(leak.held), 2)
+        np.testing.assert_allclose(row["values"], np.concatenate([np.ravel(v) for v in s.fit.values]))
+        assert len(row["stds"]) == len(row["values"]) == s.parameters
+    assert abs(stored["external_leakage[knee A]"]["values"][0] - LEAK) / LEAK < TOLERANCE
+
+
 @pytest.mark.slow
 def test_a_diagnosis_batched_equals_its_plain_reference(leak) -> None:
     # batched (fits side by side, start states of many models in one fit) against every fit alone: the same

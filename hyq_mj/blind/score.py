@@ -9,7 +9,7 @@ import numpy as np
 
 from hyq_mj.blind.cases import Case
 from hyq_mj.diagnose.run import Diagnosis, holds_still
-from hyq_mj.diagnose.select import rivals
+from hyq_mj.diagnose.select import Score, rivals
 
 
 DETECTABLE = 1.0
@@ -47,8 +47,10 @@ class Outcome:
       elapsed_s: diagnosis wall time.
       scores: every judged model (single fits and pairs) by label: held-out ``score``, ``gain``, ``left`` (the
         fraction of the nominal residual it leaves), ``floor`` (its mean squared residual in noise-floor units),
-        ``before`` (the nominal model's, judged as it was) and,
-        for single candidates, ``screen``: what the thresholds are calibrated from.
+        ``before`` (the nominal model's, judged as it was) and, for single candidates, ``screen``: what the
+        thresholds are calibrated from; since 2026-12-25 also ``channels`` ((C, 2) per channel) and ``windows``
+        ((K, 2) per held-out window): the mean squared residual before and after, noise-floor units; and
+        ``values``, ``stds``: the fitted parameters, SI units (``_detail``).
       detectability: ``synth.detectability`` of the case (mean squared change of the signals, noise units).
       excitation: the lab excitation of the recording.
       spreads: the fit's own relative std (``Fit.std``: per parameter the larger of the Gauss-Newton and the sandwich
@@ -144,7 +146,7 @@ def judge(case: Case, d: Diagnosis, *, detectability: float = float("nan"),
     scores: dict[str, dict[str, float]] = {}
     for s in list(d.ranking) + list(d.pairs):
         scores[s.fit.label] = dict(score=s.score, gain=s.gain, left=s.after / s.before if s.before > 0 else 1.0,
-                                   floor=s.after / s.n, before=s.before / s.n)
+                                   floor=s.after / s.n, before=s.before / s.n, **_detail(s))
     for t in d.tried:
         scores.setdefault(t.candidate.label, {})["screen"] = t.screen
     close = tuple(r.label for r in rivals(d.ranking, d.selected, d.thresholds, weak=d.weak)) if found else ()
@@ -155,6 +157,15 @@ def judge(case: Case, d: Diagnosis, *, detectability: float = float("nan"),
                    excitation=case.synthesis.excitation, spreads=spreads,
                    alone=dict(alone or {}), controller=case.synthesis.controller, rivals=close,
                    holds_still=holds_still(d.recording))
+
+
+def _detail(s: Score) -> dict[str, list[float]]:
+    """What a stored score keeps beyond the verdict's figures, for checks made after the run: the mean squared
+    residual per channel and per held-out window (noise-floor units) before and after, and the fitted values and
+    stds, SI units, in the order of the fit's candidates and their keys."""
+    return dict(channels=s.per_channel.tolist(), windows=s.per_window.tolist(),
+                values=[float(x) for v in s.fit.values for x in np.ravel(v)],
+                stds=[float(x) for v in s.fit.std for x in np.ravel(v)])
 
 
 def failed(case: Case, error: Exception, elapsed_s: float, *, detectability: float = float("nan"),
