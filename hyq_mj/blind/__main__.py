@@ -8,9 +8,9 @@ The cases run one after the other in this process by default; with ``--scheduler
 The recordings are made under the paper's loop by default (``--controller paper``: its PID 2 through the inverse
 dead band of the valve's overlap, as the lab ran it), on which the thresholds are calibrated (seeds 1100-1149,
 2500-2699 and 700-719); ``--controller p`` is the P loop of gain 2 that the benchmark used before (seeds 1000-1099
-and 2000-2499, with 500-509 and 600-604). Seeds below 4377 have been looked at (under the paper's loop 2600-2699 were
-reported once, then tuned on, each hundred from 2700 to 4099, 4100-4159, 4160-4176, 4177-4226, 4227-4326 and 4327-4376
-reported once, the last also at 20 s); the default ``--seed 4377`` reports on cases no one has seen.
+and 2000-2499, with 500-509 and 600-604). Seeds below 4477 have been looked at (under the paper's loop 2600-2699 were
+reported once, then tuned on, each hundred from 2700 to 4099, 4100-4159, 4160-4176, 4177-4226, 4227-4326, 4327-4376
+(also at 20 s) and 4377-4476 reported once); the default ``--seed 4477`` reports on cases no one has seen.
 """
 
 from __future__ import annotations
@@ -31,8 +31,8 @@ if TYPE_CHECKING:
 def main(argv: list[str] | None = None) -> int:
     p = Parser(prog="python -m hyq_mj.blind", description=__doc__)
     p.add_argument("--cases", type=int, default=10, help="number of cases (default 10)")
-    p.add_argument("--seed", type=int, default=4377,
-                   help="first case's seed (default 4377: unseen cases of the reported range)")
+    p.add_argument("--seed", type=int, default=4477,
+                   help="first case's seed (default 4477: unseen cases of the reported range)")
     p.add_argument("--duration", type=float, default=4.0, help="seconds per recording (default 4)")
     p.add_argument("--kinds", default="one,two,none,outside",
                    help="the kinds of case to draw, comma-separated (default all: one,two,none,outside)")
