@@ -146,3 +146,15 @@ def test_a_case_whose_residual_a_well_modelled_leg_also_leaves_is_counted_apart(
     assert np.isnan(dataclasses.replace(shown, scores={}).residual)
     text = table([shown, hidden, outcome(5, 0.1 * level, True)])
     assert "leaves (blind.score.WELL_MODELLED): top-1 100 % (1/1); where it is not: top-1 50 % (1/2)" in text
+
+
+def test_seeds_list_cases_and_bad_lists_are_refused_by_name(capsys):
+    assert blind_cli.seed_list("1100-1102, 2505") == [1100, 1101, 1102, 2505]
+    for bad, message in (("1100-1098", "low <= high"), ("7,x", "got 'x'"), ("3,1-4", "seed 3 more than once"),
+                         ("", "got ''")):
+        with pytest.raises(ValueError, match=message):
+            blind_cli.seed_list(bad)
+    assert blind_cli.main(["--seeds", "5,6", "--cases", "2"]) == 2
+    assert "give it without --cases and --seed" in capsys.readouterr().err
+    assert blind_cli.main(["--seeds", "9-8"]) == 2
+    assert "python -m hyq_mj.blind: error: --seeds" in capsys.readouterr().err

@@ -1,6 +1,9 @@
-"""``python -m hyq_mj.blind [--cases N] [--seed S] [--kinds K,...] [--out DIR] [--duration T] [--scheduler ADDRESS]
-[--workers N] [--angles-only] [--controller p|paper]``:
+"""``python -m hyq_mj.blind [--cases N] [--seed S | --seeds LIST] [--kinds K,...] [--out DIR] [--duration T]
+[--scheduler ADDRESS] [--workers N] [--angles-only] [--controller p|paper]``:
 the blind benchmark.
+
+``--seeds`` runs the cases of a list of seeds and ranges (``1100-1149,2505,2600-2609``) in place of ``--cases``
+consecutive ones from ``--seed``: to rerun chosen cases (those of a stored run whose diagnoses a check needs again).
 
 The cases run one after the other in this process by default; with ``--scheduler`` (a running Dask cluster) or
 ``--workers N`` (an embedded cluster of N processes) each case is one task there (``hyq_mj.sweep.cluster``).
@@ -15,6 +18,7 @@ reported once, then tuned on, each hundred from 2700 to 4099, 4100-4159, 4160-41
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import json
 import pathlib
@@ -30,9 +34,9 @@ if TYPE_CHECKING:
 
 def main(argv: list[str] | None = None) -> int:
     p = Parser(prog="python -m hyq_mj.blind", description=__doc__)
-    p.add_argument("--cases", type=int, default=10, help="number of cases (default 10)")
-    p.add_argument("--seed", type=int, default=4477,
-                   help="first case's seed (default 4477: unseen cases of the reported range)")
+    p.add_argument("--cases", type=int, help="number of cases (default 10)")
+    p.add_argument("--seed", type=int, help="first case's seed (default 4477: unseen cases of the reported range)")
+    p.add_argument("--seeds", help="the cases' seeds instead, comma-separated seeds and ranges (1100-1149,2505)")
     p.add_argument("--duration", type=float, default=4.0, help="seconds per recording (default 4)")
     p.add_argument("--kinds", default="one,two,none,outside",
                    help="the kinds of case to draw, comma-separated (default all: one,two,none,outside)")
@@ -50,8 +54,18 @@ def main(argv: list[str] | None = None) -> int:
                                                             "processes (0: this process)")
     args = p.parse_args(argv)
     prog = "python -m hyq_mj.blind"
-    if args.cases < 1 or args.seed < 0 or not (1.0 <= args.duration <= 120.0):
+    if args.seeds is not None and (args.cases is not None or args.seed is not None):
+        sys.stderr.write(f"{prog}: error: --seeds lists the cases; give it without --cases and --seed\n")
+        return 2
+    cases = 10 if args.cases is None else args.cases
+    first = 4477 if args.seed is None else args.seed
+    if cases < 1 or first < 0 or not (1.0 <= args.duration <= 120.0):
         sys.stderr.write(f"{prog}: error: --cases must be >= 1, --seed >= 0 and --duration within 1...120 s\n")
+        return 2
+    try:
+        seeds = list(range(first, first + cases)) if args.seeds is None else seed_list(args.seeds)
+    except ValueError as error:
+        sys.stderr.write(f"{prog}: error: {error}\n")
         return 2
     from hyq_mj.blind.cases import KINDS
 
@@ -84,7 +98,6 @@ def main(argv: list[str] | None = None) -> int:
     except SweepError as error:
         sys.stderr.write(f"{prog}: error: {error}\n")
         return 2
-    seeds = list(range(args.seed, args.seed + args.cases))
     jobs = [_Job(seed=s, duration=args.duration, fast=args.fast, kinds=kinds, pressures=not args.angles_only,
                  controller=args.controller) for s in seeds]
     found: dict[int, object] = {}
@@ -117,6 +130,27 @@ def main(argv: list[str] | None = None) -> int:
     print(table(outcomes))
     print(f"total {time.perf_counter() - t0:.0f} s for {len(outcomes)} cases")
     return 0
+
+
+def seed_list(text: str) -> list[int]:
+    """The seeds of ``--seeds``: comma-separated seeds and inclusive ranges (``"1100-1102,2505"`` is 1100, 1101,
+    1102, 2505), in the order given; a seed given twice, a negative one, an empty list or a reversed range is a
+    ValueError naming it."""
+    seeds: list[int] = []
+    for part in (p.strip() for p in text.split(",")):
+        low, dash, high = part.partition("-")
+        try:
+            a = int(low)
+            b = int(high) if dash else a
+        except ValueError:
+            raise ValueError(f"--seeds holds seeds and ranges such as 1100-1149, got {part!r}") from None
+        if a < 0 or b < a:
+            raise ValueError(f"--seeds: {part!r} is not a seed >= 0 or a range low-high with low <= high")
+        seeds.extend(range(a, b + 1))
+    repeated = sorted(s for s, n in collections.Counter(seeds).items() if n > 1)
+    if repeated:
+        raise ValueError(f"--seeds names seed {repeated[0]} more than once")
+    return seeds
 
 
 @dataclasses.dataclass(frozen=True)
