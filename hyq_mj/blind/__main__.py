@@ -11,9 +11,9 @@ The cases run one after the other in this process by default; with ``--scheduler
 The recordings are made under the paper's loop by default (``--controller paper``: its PID 2 through the inverse
 dead band of the valve's overlap, as the lab ran it), on which the thresholds are calibrated (seeds 1100-1149,
 2500-2699 and 700-719); ``--controller p`` is the P loop of gain 2 that the benchmark used before (seeds 1000-1099
-and 2000-2499, with 500-509 and 600-604). Seeds below 4477 have been looked at (under the paper's loop 2600-2699 were
+and 2000-2499, with 500-509 and 600-604). Seeds below 4577 have been looked at (under the paper's loop 2600-2699 were
 reported once, then tuned on, each hundred from 2700 to 4099, 4100-4159, 4160-4176, 4177-4226, 4227-4326, 4327-4376
-(also at 20 s) and 4377-4476 reported once); the default ``--seed 4477`` reports on cases no one has seen.
+(also at 20 s), 4377-4476 and 4477-4576 reported once); the default ``--seed 4577`` reports on cases no one has seen.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ if TYPE_CHECKING:
 def main(argv: list[str] | None = None) -> int:
     p = Parser(prog="python -m hyq_mj.blind", description=__doc__)
     p.add_argument("--cases", type=int, help="number of cases (default 10)")
-    p.add_argument("--seed", type=int, help="first case's seed (default 4477: unseen cases of the reported range)")
+    p.add_argument("--seed", type=int, help="first case's seed (default 4577: unseen cases of the reported range)")
     p.add_argument("--seeds", help="the cases' seeds instead, comma-separated seeds and ranges (1100-1149,2505)")
     p.add_argument("--duration", type=float, default=4.0, help="seconds per recording (default 4)")
     p.add_argument("--kinds", default="one,two,none,outside",
@@ -58,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"{prog}: error: --seeds lists the cases; give it without --cases and --seed\n")
         return 2
     cases = 10 if args.cases is None else args.cases
-    first = 4477 if args.seed is None else args.seed
+    first = 4577 if args.seed is None else args.seed
     if cases < 1 or first < 0 or not (1.0 <= args.duration <= 120.0):
         sys.stderr.write(f"{prog}: error: --cases must be >= 1, --seed >= 0 and --duration within 1...120 s\n")
         return 2

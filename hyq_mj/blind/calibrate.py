@@ -44,7 +44,7 @@ were reported once, then tuned on, and 2400-2499 reported once; under the paper'
 2700 to 3299 was reported once, then 3300-3399, 3400-3499, 3500-3599, 3600-3699, 3700-3799, 3800-3899, 3900-3999,
 4000-4099, 4100-4159, 4160-4176 (16 cases: a run stopped to rerun the tuning cases under a new split; 4175's
 answer was never seen), 4177-4226 (50 cases, the first under the new split), 4227-4326, 4327-4376 (50 cases,
-then again at 20 s) and 4377-4476; a next report starts at 4477."""
+then again at 20 s), 4377-4476 and 4477-4576; a next report starts at 4577."""
 GRID = {
     "minimum": (0.2, 0.3, 0.4, 0.5, 0.6),
     "margin": (0.0, 0.02, 0.05),
