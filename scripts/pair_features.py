@@ -29,9 +29,10 @@ import sys
 
 import numpy as np
 
+from hyq_mj.blind.calibrate import Stored
 from hyq_mj.blind.score import Outcome, load
 from hyq_mj.diagnose.candidates import candidates
-from hyq_mj.diagnose.select import Thresholds
+from hyq_mj.diagnose.select import Thresholds, accept_pair, explains
 
 JOINT_CHANNELS = {"hip": (0, 2, 3), "knee": (1, 4, 5)}
 """Channel indices of each joint (``compare.channels``: q_hip, q_knee, p_hip_A, p_hip_B, p_knee_A, p_knee_B)."""
@@ -67,10 +68,6 @@ def features(single: dict, pair: dict, partner: str, nulls: dict[str, np.ndarray
     return out
 
 
-def _explains(s: dict, t: Thresholds) -> bool:
-    return s["floor"] <= t.ceiling and (s["left"] <= t.leftover or s["floor"] <= t.floor)
-
-
 def decide(o: Outcome, t: Thresholds, nulls: dict[str, np.ndarray], low: float | None, rel: float | None
            ) -> tuple[str, ...]:
     """The effects named for ``o`` when its best pair is judged by the code's rule (``low`` None) or the looser one:
@@ -81,13 +78,13 @@ def decide(o: Outcome, t: Thresholds, nulls: dict[str, np.ndarray], low: float |
     label, pair = max(pairs.items(), key=lambda kv: kv[1]["score"])
     first, partner = label.split(" + ")
     single = o.scores[first]
-    f = features(single, pair, partner, nulls)
-    keep = pair["score"] > single["score"] and f["further"] >= t.pair_for(partner)
-    if not keep and low is not None and pair["score"] > single["score"] and f["further"] >= low:
-        keep = f.get("rel std", math.inf) <= rel
+    keep = accept_pair(Stored.of(first, single), Stored.of(label, pair), t)
+    if not keep and low is not None and pair["score"] > single["score"]:
+        f = features(single, pair, partner, nulls)
+        keep = f["further"] >= low and f.get("rel std", math.inf) <= rel
     if keep:
-        return (first, partner) if _explains(pair, t) else ()
-    return (first,) if _explains(single, t) else ()
+        return (first, partner) if explains(Stored.of(label, pair), t) else ()
+    return (first,) if explains(Stored.of(first, single), t) else ()
 
 
 def _separation(rows: list[tuple[bool, dict[str, float], bool, bool]], names: tuple[str, ...]) -> None:
@@ -125,8 +122,7 @@ def _ending(o: Outcome, t: Thresholds) -> str:
         return "the hidden pair scored below the first effect alone"
     if max(pairs.values(), key=lambda v: v["score"]) is not pair:
         return "another pair scored above the hidden pair"
-    further = (single["floor"] - pair["floor"]) / single["floor"] if single["floor"] > 0 else 0.0
-    if further < t.pair_for(partner):
+    if not accept_pair(Stored.of(first, single), Stored.of(f"{first} + {partner}", pair), t):
         return "the hidden pair turned down by the pair rule"
     return "the hidden pair kept but not explaining the residual"
 
@@ -157,8 +153,8 @@ def main() -> None:
             f = features(single, s, partner, nulls)
             row = " ".join(f"{f.get(n, math.nan):8.3f}" for n in names)
             print(f"{o.seed:5d} {o.kind:5} {label[:52]:52} {str(partner in o.truth):5} {row}")
-            raised = s["score"] > single["score"]
-            rows.append((partner in o.truth, f, raised and f["further"] >= t.pair_for(partner), raised))
+            kept = accept_pair(Stored.of(o.found[0], single), Stored.of(label, s), t)
+            rows.append((partner in o.truth, f, kept, s["score"] > single["score"]))
     for title, subset in (("every pair", rows), ("pairs that raise the score and the code's rule turns down",
                                                  [r for r in rows if r[3] and not r[2]])):
         print(f"\nbeside a right first effect, {title}: true partners against wrong ones (AUC: the chance that a")

@@ -158,14 +158,20 @@ def tighter_for(lefts: dict[str, float], leftover: float, factor: float) -> tupl
 
 
 @dataclasses.dataclass(frozen=True)
-class _Stored:
-    """A held-out score as ``results.json`` keeps it, per scalar (``n`` = 1): what ``select`` reads of a Score."""
+class Stored:
+    """A held-out score as ``results.json`` keeps it, per scalar (``n`` = 1): what ``select`` reads of a Score, so
+    that ``select``'s rules (``accept_pair``, ``explains``, ``verdict``) run on stored numbers."""
 
     label: str
     score: float
     before: float
     after: float
     n: int = 1
+
+    @classmethod
+    def of(cls, label: str, stored: dict) -> "Stored":
+        """From one entry of a stored case's ``scores`` (``score.Outcome.scores``: its ``floor`` is the after)."""
+        return cls(label, stored["score"], stored["before"], stored["floor"])
 
     @property
     def gain(self) -> float:
@@ -194,13 +200,12 @@ class Rates:
                           one("outside->unexplained", self.outside), one("wrong names", self.spurious)])
 
 
-def _scores(case: dict) -> tuple[list[_Stored], list[_Stored]]:
+def _scores(case: dict) -> tuple[list[Stored], list[Stored]]:
     singles, pairs = [], []
     for label, s in case["scores"].items():
         if "score" not in s:
             continue
-        stored = _Stored(label, s["score"], s["before"], s["floor"])
-        (pairs if " + " in label else singles).append(stored)
+        (pairs if " + " in label else singles).append(Stored.of(label, s))
     order = {label: i for i, label in enumerate(case["ranking"])}
     singles.sort(key=lambda x: order.get(x.label, len(order)))
     pairs.sort(key=lambda x: (x.score, x.gain), reverse=True)
@@ -216,8 +221,8 @@ def weak(case: dict) -> frozenset[str]:
     return frozenset(HOLD_WEAK) if still else frozenset()
 
 
-def _select(singles: list[_Stored], pairs: list[_Stored], thresholds: Thresholds, cannot: frozenset[str] = frozenset()
-            ) -> tuple[_Stored | None, _Stored | None]:
+def _select(singles: list[Stored], pairs: list[Stored], thresholds: Thresholds, cannot: frozenset[str] = frozenset()
+            ) -> tuple[Stored | None, Stored | None]:
     """A stored case's first finding (``select.first_finding``) and its final selection: its own best pair where
     ``select.accept_pair`` takes it, else the finding itself (as ``diagnose.run.diagnose``: no pair from a first
     effect of ``cannot``, the candidates the case's recording cannot attribute, no partner of ``cannot``)."""
@@ -227,7 +232,7 @@ def _select(singles: list[_Stored], pairs: list[_Stored], thresholds: Thresholds
     return best, (own[0] if own and accept_pair(best, own[0], thresholds) else best)
 
 
-def rederive(case: dict, thresholds: Thresholds, *, parsed: tuple[list[_Stored], list[_Stored]] | None = None
+def rederive(case: dict, thresholds: Thresholds, *, parsed: tuple[list[Stored], list[Stored]] | None = None
              ) -> tuple[str, tuple[str, ...]]:
     """The verdict and the named labels of one stored case under ``thresholds`` (``parsed``: its ``_scores``,
     where already read)."""
@@ -238,7 +243,7 @@ def rederive(case: dict, thresholds: Thresholds, *, parsed: tuple[list[_Stored],
 
 
 def rates(cases: Sequence[dict], thresholds: Thresholds, *,
-          parsed: Sequence[tuple[list[_Stored], list[_Stored]]] | None = None) -> Rates:
+          parsed: Sequence[tuple[list[Stored], list[Stored]]] | None = None) -> Rates:
     """What ``thresholds`` give on the stored ``cases`` (``parsed``: their ``_scores``, read once for a grid)."""
     parsed = [_scores(c) for c in cases] if parsed is None else parsed
     top1 = [0, 0]
@@ -275,7 +280,7 @@ def _key(t: Thresholds, r: Rates, none_rate: float, margins: tuple) -> tuple:
             -1.0 if partner is None else partner, -(1.0 if tight is None else tight))
 
 
-def _selections(cases: Sequence[dict], parsed: Sequence[tuple[list[_Stored], list[_Stored]]], t: Thresholds
+def _selections(cases: Sequence[dict], parsed: Sequence[tuple[list[Stored], list[Stored]]], t: Thresholds
                 ) -> dict[str, np.ndarray]:
     """Per case (arrays of ``len(cases)``), what ``rederive`` reads of ``t`` before the verdict: whether there is a
     first finding (``select.first_finding``), whether it is significant and the final selection (its pair where
