@@ -31,11 +31,17 @@ from hyq_mj._cli import Parser, fail
 if TYPE_CHECKING:
     from hyq_mj.blind.cases import Case
 
+CASES = 10
+"""The default ``--cases``."""
+FIRST_UNSEEN = 4577
+"""The default ``--seed``: the first seed no run has reported on (see the module)."""
+
 
 def main(argv: list[str] | None = None) -> int:
     p = Parser(prog="python -m hyq_mj.blind", description=__doc__)
-    p.add_argument("--cases", type=int, help="number of cases (default 10)")
-    p.add_argument("--seed", type=int, help="first case's seed (default 4577: unseen cases of the reported range)")
+    p.add_argument("--cases", type=int, help=f"number of cases (default {CASES})")
+    p.add_argument("--seed", type=int, help=f"first case's seed (default {FIRST_UNSEEN}: unseen cases of the reported "
+                   "range)")
     p.add_argument("--seeds", help="the cases' seeds instead, comma-separated seeds and ranges (1100-1149,2505)")
     p.add_argument("--duration", type=float, default=4.0, help="seconds per recording (default 4)")
     p.add_argument("--kinds", default="one,two,none,outside",
@@ -57,8 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.seeds is not None and (args.cases is not None or args.seed is not None):
         sys.stderr.write(f"{prog}: error: --seeds lists the cases; give it without --cases and --seed\n")
         return 2
-    cases = 10 if args.cases is None else args.cases
-    first = 4577 if args.seed is None else args.seed
+    cases = CASES if args.cases is None else args.cases
+    first = FIRST_UNSEEN if args.seed is None else args.seed
     if cases < 1 or first < 0 or not (1.0 <= args.duration <= 120.0):
         sys.stderr.write(f"{prog}: error: --cases must be >= 1, --seed >= 0 and --duration within 1...120 s\n")
         return 2
