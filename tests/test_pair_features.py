@@ -1,5 +1,6 @@
-"""``scripts/pair_features.py``: its figures from hand-made scores, and its copy of the pair rule against
-``blind.calibrate.rederive`` on the stored tuning rerun."""
+"""``scripts/pair_features.py``: its figures from hand-made scores, and its stored-score judgement of the best pair
+(``select.accept_pair`` and ``select.explains`` on ``calibrate.Stored``) against ``blind.calibrate.rederive`` on the
+stored tuning rerun."""
 
 from __future__ import annotations
 
